@@ -1,0 +1,261 @@
+"""From kinematics and energies to equations of motion, linearization and compiled code.
+
+For an :class:`~rollerbattery.model.elements.Element` with Lagrangian L = T - V,
+T = 1/2 sum m |dr/dt|^2 and dr/dt = (dr/du) u' + (dr/dw) w', Lagrange's equations read
+
+    M(u, w) u'' + f(u, u', w, w', w'') = 0,
+    M = d2L/du'2,
+    f = (dp/du) u' + (dp/dw) w' + (dp/dw') w'' - dL/du - Q,   p = dL/du'.
+
+Alongside these the module derives the energy function E = u'.p - L with the explicit time
+derivative of L (dE/dt = -dL/dt|explicit + u'.Q), the positions, velocities and accelerations of
+the named points, and the linearization (M0, G0 = df/du', K0 = df/du, B0 = df/dw) at
+u = u' = w = 0. Everything is generated into one Python module of numba-compiled functions
+(``*_eval``, ``*_energy``, ``*_points``) plus numpy functions for the linearization; the module
+is cached on disk, keyed by a hash of the element definitions, so the symbolic work runs once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import tempfile
+from pathlib import Path
+from types import ModuleType
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from . import elements as _elements
+
+GENERATOR_VERSION = "1"
+
+
+# -- symbolic derivation -----------------------------------------------------------------------
+def lagrangian(el: _elements.Element) -> tuple[sp.Expr, sp.Expr]:
+    """Kinetic and potential energy (T, V) of an element."""
+    u, ud, w, wd = el.coords, el.rates, el.inputs, el.input_rates
+    T = sp.Integer(0)
+    for m, r in el.masses:
+        v = r.jacobian(u) * sp.Matrix(ud) + (r.jacobian(w) * sp.Matrix(wd) if w else sp.zeros(2, 1))
+        T += sp.Rational(1, 2) * m * (v.T * v)[0]
+    return T, el.V
+
+
+def equations(el: _elements.Element) -> dict[str, sp.Matrix | sp.Expr]:
+    """Mass matrix, force vector, energy function and explicit-time power of an element."""
+    u, ud, w, wd, wdd = el.coords, el.rates, el.inputs, el.input_rates, el.input_accels
+    T, V = lagrangian(el)
+    L = T - V
+    p = sp.Matrix([sp.diff(L, s) for s in ud])
+    M = p.jacobian(ud)
+    f = p.jacobian(u) * sp.Matrix(ud) - sp.Matrix([sp.diff(L, s) for s in u]) - el.Q
+    Lt = sp.Integer(0)
+    if w:
+        f += p.jacobian(w) * sp.Matrix(wd) + p.jacobian(wd) * sp.Matrix(wdd)
+        Lt = sum(sp.diff(L, a) * b for a, b in zip(w, wd)) + sum(sp.diff(L, a) * b for a, b in zip(wd, wdd))
+    E = (sp.Matrix(ud).T * p)[0] - L
+    Pnc = (sp.Matrix(ud).T * el.Q)[0]
+    return {"M": M, "f": f, "E": E, "Lt": Lt, "Pnc": Pnc, "T": T, "V": V}
+
+
+def point_kinematics(el: _elements.Element) -> dict[str, tuple[sp.Matrix, sp.Matrix, sp.Matrix]]:
+    """Position, velocity and acceleration of each named point, as 2-vectors."""
+    u, ud, w, wd, wdd = el.coords, el.rates, el.inputs, el.input_rates, el.input_accels
+    udd = [sp.Symbol(f"{s.name}_dd", real=True) for s in u]
+
+    def ddt(expr: sp.Matrix) -> sp.Matrix:
+        out = expr.jacobian(u) * sp.Matrix(ud) + expr.jacobian(ud) * sp.Matrix(udd)
+        if w:
+            out += expr.jacobian(w) * sp.Matrix(wd) + expr.jacobian(wd) * sp.Matrix(wdd)
+        return out
+
+    out = {}
+    for name, r in el.points.items():
+        v = ddt(r)
+        out[name] = (r, v, ddt(v))
+    return out
+
+
+def linearization(el: _elements.Element, eqs: dict) -> dict[str, sp.Matrix]:
+    """M0, G0 = df/du', K0 = df/du, B0 = df/dw at u = u' = w = w' = w'' = 0, and point Jacobians.
+
+    T is a quadratic form in the velocities (u', w'), so at rest with w' = w'' = 0 every kinetic
+    term of df/du, df/du' and df/dw vanishes: K0 = d2V/du2 - dQ/du, G0 = -dQ/du',
+    B0 = d2V/du dw. (The tests check these against finite differences of the full f.)
+    """
+    u, ud = el.coords, el.rates
+    zero = {s: 0 for s in list(u) + list(ud) + el.inputs + el.input_rates + el.input_accels}
+    V, Q = eqs["V"], el.Q
+    gradV = sp.Matrix([sp.diff(V, s) for s in u])
+    M0 = eqs["M"].xreplace(zero)
+    K0 = (gradV.jacobian(u) - Q.jacobian(u)).xreplace(zero)
+    G0 = (-Q.jacobian(ud)).xreplace(zero)
+    B0 = gradV.jacobian(el.inputs).xreplace(zero) if el.inputs else sp.zeros(len(u), 0)
+    J0 = {name: r.jacobian(u).xreplace(zero) for name, r in el.points.items()}
+    return {"M0": M0, "G0": G0, "K0": K0, "B0": B0, "J0": J0}
+
+
+# -- code generation --------------------------------------------------------------------------
+class _Printer(PythonCodePrinter):
+    def __init__(self) -> None:
+        super().__init__({"fully_qualified_modules": True, "standard": "python3"})
+
+    def _print_Pow(self, expr, rational=False):  # small integer powers as products: faster in numba
+        b, e = expr.as_base_exp()
+        if e.is_Integer and 1 < int(e) <= 4:
+            s = self._print(b)
+            s = s if b.is_Symbol else f"({s})"
+            return "*".join([s] * int(e))
+        if e.is_Integer and -4 <= int(e) < 0:
+            return f"1.0/({self._print(b ** (-e))})"
+        return super()._print_Pow(expr, rational=rational)
+
+
+def _emit(lines: list[str], outputs: list[tuple[str, sp.Expr]], indent: str = "    ") -> None:
+    printer = _Printer()
+    exprs = [e for _, e in outputs]
+    reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"), optimizations="basic")
+    for s, e in reps:
+        lines.append(f"{indent}{s} = {printer.doprint(e)}")
+    for (target, _), e in zip(outputs, reduced):
+        lines.append(f"{indent}{target} = {printer.doprint(e)}")
+
+
+def _unpack(lines: list[str], names: list[sp.Symbol], array: str) -> None:
+    for i, s in enumerate(names):
+        lines.append(f"    {s.name} = {array}[{i}]")
+
+
+def _generate_element(el: _elements.Element) -> str:
+    eqs = equations(el)
+    kin = point_kinematics(el)
+    lin = linearization(el, eqs)
+    n = len(el.coords)
+    L: list[str] = []
+    args = "u, ud, w, wd, wdd, p"
+
+    def head(fn: str, extra: str = "") -> None:
+        L.append("")
+        L.append("@numba.njit(cache=True, fastmath=False)")
+        L.append(f"def {el.name}_{fn}({args}{extra}):")
+        _unpack(L, el.coords, "u")
+        _unpack(L, el.rates, "ud")
+        _unpack(L, el.inputs, "w")
+        _unpack(L, el.input_rates, "wd")
+        _unpack(L, el.input_accels, "wdd")
+        _unpack(L, el.params, "p")
+
+    # mass matrix and forces: M u'' + f = 0
+    head("eval", ", M, f")
+    outs = []
+    for i in range(n):
+        for j in range(i, n):
+            if eqs["M"][i, j] != 0:
+                outs.append((f"M[{i}, {j}]", eqs["M"][i, j]))
+    for i in range(n):
+        outs.append((f"f[{i}]", eqs["f"][i]))
+    L.append("    M[:, :] = 0.0")
+    _emit(L, outs)
+    L.append(f"    for i in range({n}):")
+    L.append(f"        for j in range(i + 1, {n}):")
+    L.append("            M[j, i] = M[i, j]")
+
+    head("energy")
+    _emit(L, [("E", eqs["E"]), ("Lt", eqs["Lt"]), ("Pnc", eqs["Pnc"]), ("T", eqs["T"]), ("V", eqs["V"])])
+    L.append("    return E, Lt, Pnc, T, V")
+
+    udd = [sp.Symbol(f"{s.name}_dd", real=True) for s in el.coords]
+    head("points", ", udd, out")
+    _unpack(L, udd, "udd")
+    outs = []
+    for k, (name, (r, v, a)) in enumerate(kin.items()):
+        for c in range(2):
+            outs += [(f"out[{k}, 0, {c}]", r[c]), (f"out[{k}, 1, {c}]", v[c]), (f"out[{k}, 2, {c}]", a[c])]
+    _emit(L, outs)
+
+    # linearization (numpy; evaluated once per parameter set)
+    L.append("")
+    L.append(f"def {el.name}_linear(p):")
+    _unpack(L, el.params, "p")
+    npts = len(el.points)
+    nw = len(el.inputs)
+    L.append(f"    M0 = np.zeros(({n}, {n})); G0 = np.zeros(({n}, {n})); K0 = np.zeros(({n}, {n}))")
+    L.append(f"    B0 = np.zeros(({n}, {nw})); J0 = np.zeros(({npts}, 2, {n}))")
+    outs = []
+    for name in ("M0", "G0", "K0"):
+        mat = lin[name]
+        outs += [(f"{name}[{i}, {j}]", mat[i, j]) for i in range(n) for j in range(n) if mat[i, j] != 0]
+    outs += [(f"B0[{i}, {j}]", lin["B0"][i, j]) for i in range(n) for j in range(nw) if lin["B0"][i, j] != 0]
+    for k, J in enumerate(lin["J0"].values()):
+        outs += [(f"J0[{k}, {c}, {j}]", J[c, j]) for c in range(2) for j in range(n) if J[c, j] != 0]
+    _emit(L, outs)
+    L.append("    return M0, G0, K0, B0, J0")
+
+    L.append("")
+    L.append(f"{el.name.upper()}_COORDS = {tuple(s.name for s in el.coords)!r}")
+    L.append(f"{el.name.upper()}_INPUTS = {tuple(s.name for s in el.inputs)!r}")
+    L.append(f"{el.name.upper()}_PARAMS = {tuple(s.name for s in el.params)!r}")
+    L.append(f"{el.name.upper()}_POINTS = {tuple(el.points)!r}")
+    return "\n".join(L)
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    h.update(inspect.getsource(_elements).encode())
+    h.update(inspect.getsource(sys.modules[__name__]).encode())
+    h.update(sp.__version__.encode())
+    h.update(GENERATOR_VERSION.encode())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where generated code lives: ``$ROLLERBATTERY_CACHE`` or ``~/.cache/rollerbattery``."""
+    base = os.environ.get("ROLLERBATTERY_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "rollerbattery"
+    )
+    return Path(base)
+
+
+def generate_source() -> str:
+    """The full generated module (all elements) as Python source."""
+    parts = [
+        "# Generated by rollerbattery.model.derive from rollerbattery.model.elements. Do not edit.",
+        "import math",
+        "import numba",
+        "import numpy as np",
+    ]
+    for make in _elements.ELEMENTS.values():
+        parts.append(_generate_element(make()))
+    return "\n".join(parts) + "\n"
+
+
+_MODULE: ModuleType | None = None
+
+
+def generated() -> ModuleType:
+    """Import (generating and caching on first use) the compiled element functions."""
+    global _MODULE
+    if _MODULE is not None:
+        return _MODULE
+    key = _source_hash()
+    d = cache_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"rb_generated_{key}.py"
+    if not path.exists():
+        src = generate_source()
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(src)
+        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
+    name = f"rollerbattery_generated_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _MODULE = mod
+    return mod

@@ -1,0 +1,67 @@
+"""Reference geometry: roller abscissae and the cable finite-element mesh.
+
+Coordinates are components in the battery frame (e1, e2) with the origin at hinge C
+(nondimensional lengths). The rollers P1..P8 sit at the sheave centres of the reference
+configuration; every roller is a node of the cable mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ROLLERS: tuple[str, ...] = tuple(f"P{i}" for i in range(1, 9))
+
+
+def roller_abscissae(geometry) -> np.ndarray:
+    """Abscissae (e1) of the sheave centres S1..S8 in the reference configuration, shape (8,)."""
+    a1, a2, a3 = geometry.semi_length_stage1, geometry.semi_length_stage2, geometry.semi_length_stage3
+    xs = []
+    for sb in (-1.0, 1.0):
+        for sa in (-1.0, 1.0):
+            for ss in (-1.0, 1.0):
+                xs.append(sb * a1 + sa * a2 + ss * a3)
+    return np.array(xs)
+
+
+def cable_nodes(geometry, mesh) -> np.ndarray:
+    """Abscissae of the cable nodes (supports included), shape (n_e + 1,).
+
+    Raises
+    ------
+    ValueError
+        When explicit ``mesh.nodes`` do not contain every roller abscissa, or the rollers are
+        not strictly ordered (balancer lengths that make sheaves overlap).
+    """
+    xr = roller_abscissae(geometry)
+    if np.any(np.diff(xr) <= 0):
+        raise ValueError(
+            "geometry: semi_length_stage1/2/3 put the sheaves out of order "
+            f"(abscissae {np.round(xr, 4).tolist()}); need a1 > a2 + a3 and a2 > a3"
+        )
+    x_left = xr[0] - geometry.left_span
+    x_right = xr[-1] + geometry.right_span
+    if mesh.nodes is not None:
+        nodes = np.asarray(mesh.nodes, dtype=float)
+        if abs(nodes[0] - x_left) > 1e-9 or abs(nodes[-1] - x_right) > 1e-9:
+            raise ValueError(
+                f"mesh.nodes: first and last node must be the supports at {x_left:.6g} and {x_right:.6g} "
+                f"(left_span before P1, right_span after P8); got {nodes[0]:.6g} and {nodes[-1]:.6g}"
+            )
+        for name, x in zip(ROLLERS, xr):
+            if np.min(np.abs(nodes - x)) > 1e-9:
+                raise ValueError(
+                    f"mesh.nodes: no node under roller {name} at x = {x:.6g} (allowed: node lists that contain "
+                    f"every roller abscissa {np.round(xr, 6).tolist()})"
+                )
+        return nodes
+    parts = [np.linspace(x_left, xr[0], mesh.left_span_elements + 1)[:-1]]
+    for a, b in zip(xr[:-1], xr[1:]):
+        parts.append(np.linspace(a, b, mesh.elements_per_pitch + 1)[:-1])
+    parts.append(np.linspace(xr[-1], x_right, mesh.right_span_elements + 1))
+    return np.concatenate(parts)
+
+
+def roller_nodes(geometry, mesh) -> np.ndarray:
+    """Index (0-based, supports included) of the cable node under each roller, shape (8,)."""
+    nodes = cable_nodes(geometry, mesh)
+    return np.array([int(np.argmin(np.abs(nodes - x))) for x in roller_abscissae(geometry)])

@@ -1,0 +1,368 @@
+"""Assembly of the whole model: named DOFs, points, nonlinear equations and linearization.
+
+The global equations are
+
+    M(q) q'' = F(q, q', t),
+    M = sum_e A_e^T M_e(A_e q) A_e + M_lin,
+    F = -sum_e A_e^T f_e(A_e q, A_e q', w(t)) - K_lin q - D q' + F_ext,
+
+where A_e maps the global DOFs to the local coordinates of element e (a gather, except for
+v_C = sum_l psi_l(1) eta_l), M_e and f_e come from :mod:`rollerbattery.model.derive`, M_lin and
+K_lin are the cable and beam quadratic energies, and D is the diagonal structural damping
+(Eq. 5, d_m q'_m). No equation of motion is written here: only the maps A_e.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from ..parameters import ABSORBER_NAMES, Parameters
+from . import beam as _beam
+from . import cable as _cable
+from .derive import generated
+from .elements import ABSORBER_DOFS, BATTERY_ANGLES, BATTERY_PARAMS
+from .geometry import cable_nodes, roller_nodes
+
+POINTS: tuple[str, ...] = ("P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8", "A1", "A2", "A3", "A4", "B1", "B2", "C")
+"""The fifteen output points of the paper's Tables 7-8 (P_i: sheave centres)."""
+
+DOF_GROUPS: tuple[str, ...] = ("theta_A", "theta_B", "theta_C", "vehicle", "cable", "beam", "absorbers")
+
+
+def dof_group(name: str) -> str:
+    """Coordinate group of a DOF name (for kinetic-energy shares, damping groups)."""
+    if name.startswith("theta_A"):
+        return "theta_A"
+    if name.startswith("theta_B"):
+        return "theta_B"
+    if name == "theta_C":
+        return "theta_C"
+    if name in ("theta_cab", "b"):
+        return "vehicle"
+    if name.startswith("X_"):
+        return "cable"
+    if name.startswith("eta_"):
+        return "beam"
+    if name.startswith("delta_"):
+        return "absorbers"
+    raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """Linearization M q'' + C q' + K q = B_h h(t) + F about the reference configuration.
+
+    Attributes
+    ----------
+    M, C, K : ndarray, shape (n, n)
+        Mass, damping and stiffness matrices (nondimensional).
+    dofs : tuple of str
+        DOF names, length n.
+    B_h : ndarray, shape (n, 8)
+        Generalized force per unit grip separation h_i at roller P_i.
+    point_jacobians : dict of str to ndarray (2, n)
+        Linear map from q to the displacement (e1, e2 components) of each named point.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    dofs: tuple[str, ...]
+    B_h: np.ndarray
+    point_jacobians: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def n(self) -> int:
+        return len(self.dofs)
+
+    def index(self, dof: str) -> int:
+        return self.dofs.index(dof)
+
+
+class System:
+    """The roller-battery model for one parameter set.
+
+    Parameters
+    ----------
+    params : Parameters
+        Nondimensional parameters; ``params.absorbers`` lists the installed absorbers.
+    vehicle : bool
+        Include the cabin DOFs ``theta_cab`` and ``b`` (the paper's eigen-analyses omit them).
+
+    Attributes
+    ----------
+    dofs : tuple of str
+        Names of the generalized coordinates, in the order of the paper's Eq. 5.
+    """
+
+    def __init__(self, params: Parameters, *, vehicle: bool = False) -> None:
+        self.params = params
+        self.has_vehicle = vehicle
+        self.absorbers = tuple(n for n in ABSORBER_NAMES if n in params.absorbers)
+        self.nodes = cable_nodes(params.geometry, params.mesh)
+        self.roller_nodes = roller_nodes(params.geometry, params.mesh)
+        n_nodes = len(self.nodes)
+        nl = params.beam.modes
+        dofs = list(BATTERY_ANGLES)
+        if vehicle:
+            dofs += ["theta_cab", "b"]
+        dofs += [f"X_{i + 1}" for i in range(1, n_nodes - 1)]
+        dofs += [f"eta_{l}" for l in range(1, nl + 1)]
+        dofs += [f"delta_{a}" for a in self.absorbers]
+        self.dofs: tuple[str, ...] = tuple(dofs)
+        self.n = len(dofs)
+        ix = {d: i for i, d in enumerate(dofs)}
+        self._ix = ix
+
+        # battery element gather: local u = A q
+        gen = generated()
+        self._gen = gen
+        coords = gen.BATTERY_COORDS
+        A = np.zeros((len(coords), self.n))
+        psi1 = _beam.tip_values(nl)
+        for k, c in enumerate(coords):
+            if c in ix:
+                A[k, ix[c]] = 1.0
+            elif c == "v_C":
+                for l in range(nl):
+                    A[k, ix[f"eta_{l + 1}"]] = psi1[l]
+            elif c.startswith("XP"):
+                node = self.roller_nodes[int(c[2:]) - 1]
+                A[k, ix[f"X_{node + 1}"]] = 1.0
+            elif c.startswith("delta_"):
+                pass  # absent absorber: local coordinate held at zero
+            else:  # pragma: no cover - elements and system out of step
+                raise KeyError(c)
+        self.A_battery = A
+        self._A_idx, self._A_coef, self._A_cnt = _sparse_rows(A)
+        self.p_battery = battery_parameter_vector(params)
+
+        # linear continua: cable string and beam modes
+        M_lin = np.zeros((self.n, self.n))
+        K_lin = np.zeros((self.n, self.n))
+        Mc, Kc = _cable.assemble(self.nodes, params.cable.tension, params.cable.mass_per_length)
+        xi = [ix[f"X_{i + 1}"] for i in range(1, n_nodes - 1)]
+        M_lin[np.ix_(xi, xi)] = Mc
+        K_lin[np.ix_(xi, xi)] = Kc
+        ei = [ix[f"eta_{l}"] for l in range(1, nl + 1)]
+        M_lin[ei, ei] = 1.0
+        K_lin[ei, ei] = _beam.stiffness_diagonal(nl)
+        self.M_lin, self.K_lin = M_lin, K_lin
+        self.D = self._structural_damping()
+
+    # -- structure --------------------------------------------------------------------------
+    def index(self, dof: str) -> int:
+        """Position of a named DOF in the state vector."""
+        return self._ix[dof]
+
+    def _structural_damping(self) -> np.ndarray:
+        """Diagonal d_m = 2 c_g M_mm from the absorber-free linear mass matrix (Eq. 5)."""
+        p = self.params
+        bare = battery_parameter_vector(p.with_absorbers(None))
+        M0u = self._gen.battery_linear(bare)[0]
+        Mdiag = np.diag(self.A_battery.T @ M0u @ self.A_battery + self.M_lin)
+        c = {"theta_A": p.damping.theta_A, "theta_B": p.damping.theta_B, "theta_C": p.damping.theta_C,
+             "cable": p.damping.cable, "beam": p.damping.beam, "absorbers": 0.0}
+        d = np.array([2.0 * c.get(dof_group(n), 0.0) * Mdiag[i] for i, n in enumerate(self.dofs)])
+        if self.has_vehicle:
+            cab = p.cabin
+            d[self._ix["b"]] = 2 * cab.suspension_damping_ratio * np.sqrt(cab.suspension_stiffness * cab.mass)
+            d[self._ix["theta_cab"]] = (2 * cab.pendulum_damping_ratio * cab.mass * cab.arm_length**2
+                                        * np.sqrt(cab.gravity / cab.arm_length))
+        return d
+
+    # -- linearization --------------------------------------------------------------------------
+    def linearize(self) -> LinearSystem:
+        """Linearize about the reference configuration (at rest, grip inputs zero)."""
+        if self.has_vehicle:
+            raise NotImplementedError("the linearization omits the vehicle, as the paper's eigen-analysis")
+        M0u, G0u, K0u, B0u, J0u = self._gen.battery_linear(self.p_battery)
+        A = self.A_battery
+        M = A.T @ M0u @ A + self.M_lin
+        K = A.T @ K0u @ A + self.K_lin
+        C = A.T @ G0u @ A + np.diag(self.D)
+        B_h = -(A.T @ B0u)
+        names = self._gen.BATTERY_POINTS
+        J = {name: J0u[k] @ A for k, name in enumerate(names)}
+        return LinearSystem(M=M, C=C, K=K, dofs=self.dofs, B_h=B_h, point_jacobians=J)
+
+    # -- nonlinear equations ---------------------------------------------------------------------
+    def mass_and_force(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray | None = None,
+                       hd: np.ndarray | None = None, hdd: np.ndarray | None = None,
+                       damping: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """M(q) and F(q, q', h) of M q'' = F (no vehicle), shapes (n, n) and (n,)."""
+        z = np.zeros(8)
+        M = np.empty((self.n, self.n))
+        F = np.empty(self.n)
+        D = self.D if damping else np.zeros(self.n)
+        p = self.p_battery if damping else _undamped(self.p_battery)
+        _assemble(q, qd, z if h is None else h, z if hd is None else hd, z if hdd is None else hdd, p,
+                  self._A_idx, self._A_coef, self._A_cnt, self.M_lin, self.K_lin, D, M, F)
+        return M, F
+
+    def rhs(self, damping: bool = True):
+        """A numba-compiled y' = g(t, y) for the free system (no vehicle, no grip), y = [q, q']."""
+        n = self.n
+        D = self.D if damping else np.zeros(n)
+        p = self.p_battery if damping else _undamped(self.p_battery)
+        args = (p, self._A_idx, self._A_coef, self._A_cnt, self.M_lin, self.K_lin, D)
+
+        def g(t: float, y: np.ndarray) -> np.ndarray:
+            return _free_rhs(y, n, *args)
+
+        return g
+
+    def energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Total mechanical energy T + V of the free system (no vehicle, h = 0)."""
+        u = self.A_battery @ q
+        ud = self.A_battery @ qd
+        z = np.zeros(8)
+        E = self._gen.battery_energy(u, ud, z, z, z, self.p_battery)[0]
+        return float(E + 0.5 * qd @ self.M_lin @ qd + 0.5 * q @ self.K_lin @ q)
+
+    def point_kinematics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, np.ndarray]:
+        """Position, velocity and acceleration (rows) of each named point, arrays of shape (3, 2)."""
+        z = np.zeros(8)
+        A = self.A_battery
+        names = self._gen.BATTERY_POINTS
+        out = np.zeros((len(names), 3, 2))
+        self._gen.battery_points(A @ q, A @ qd, z, z, z, self.p_battery, A @ qdd, out)
+        return {n: out[k] for k, n in enumerate(names)}
+
+
+def _undamped(p: np.ndarray) -> np.ndarray:
+    q = p.copy()
+    for n in ABSORBER_NAMES:
+        q[BATTERY_PARAMS.index(f"c_{n}")] = 0.0
+    return q
+
+
+def battery_parameter_vector(params: Parameters) -> np.ndarray:
+    """Flat runtime parameter vector of the battery element, in the order of ``BATTERY_PARAMS``."""
+    g, m, c = params.geometry, params.masses, params.cable
+    vals = {"a1": g.semi_length_stage1, "a2": g.semi_length_stage2, "a3": g.semi_length_stage3,
+            "d1": g.offset_stage1, "d2": g.offset_stage2, "d3": g.offset_stage3, "phi": g.phi_R,
+            "K": c.contact_stiffness, "mA": m.hinge_A, "mB": m.hinge_B, "mC": m.hinge_C}
+    for i in range(1, 9):
+        vals[f"mS{i}"] = m.end_sheave if i in (1, 8) else m.sheave
+    for n in ABSORBER_NAMES:
+        a = params.absorbers.get(n)
+        if a is None:
+            vals.update({f"m_{n}": 0.0, f"k_{n}": 0.0, f"c_{n}": 0.0, f"xik_{n}": 0.0, f"xid_{n}": 0.0, f"x_{n}": 1.0})
+        else:
+            vals.update({f"m_{n}": a.mass, f"k_{n}": a.stiffness, f"c_{n}": a.damping,
+                         f"xik_{n}": a.xi_k, f"xid_{n}": a.xi_d, f"x_{n}": a.x})
+    return np.array([vals[k] for k in BATTERY_PARAMS], dtype=float)
+
+
+def absorber_dof_names(absorbers) -> tuple[str, ...]:
+    return tuple(d for d in ABSORBER_DOFS if d.removeprefix("delta_") in absorbers)
+
+
+def _sparse_rows(A: np.ndarray):
+    cnt = (A != 0).sum(axis=1).astype(np.int64)
+    width = max(int(cnt.max()), 1)
+    idx = np.zeros((A.shape[0], width), dtype=np.int64)
+    coef = np.zeros((A.shape[0], width))
+    for k in range(A.shape[0]):
+        nz = np.nonzero(A[k])[0]
+        idx[k, : len(nz)] = nz
+        coef[k, : len(nz)] = A[k, nz]
+    return idx, coef, cnt
+
+
+# -- compiled kernels --------------------------------------------------------------------------
+_BATTERY_EVAL = None
+
+
+def _battery_eval():
+    global _BATTERY_EVAL
+    if _BATTERY_EVAL is None:
+        _BATTERY_EVAL = generated().battery_eval
+    return _BATTERY_EVAL
+
+
+@numba.njit(cache=True)
+def _gather(idx, coef, cnt, q):
+    u = np.zeros(idx.shape[0])
+    for k in range(idx.shape[0]):
+        s = 0.0
+        for m in range(cnt[k]):
+            s += coef[k, m] * q[idx[k, m]]
+        u[k] = s
+    return u
+
+
+def _make_assemble(battery_eval):
+    @numba.njit(cache=False)
+    def assemble(q, qd, h, hd, hdd, p, idx, coef, cnt, M_lin, K_lin, D, M, F):
+        nu = idx.shape[0]
+        u = _gather(idx, coef, cnt, q)
+        ud = _gather(idx, coef, cnt, qd)
+        Mu = np.empty((nu, nu))
+        fu = np.empty(nu)
+        battery_eval(u, ud, h, hd, hdd, p, Mu, fu)
+        n = q.shape[0]
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                M[i, j] = M_lin[i, j]
+                s += K_lin[i, j] * q[j]
+            F[i] = -s - D[i] * qd[i]
+        for a in range(nu):
+            for ma in range(cnt[a]):
+                ia = idx[a, ma]
+                ca = coef[a, ma]
+                F[ia] -= ca * fu[a]
+                for b in range(nu):
+                    mab = Mu[a, b]
+                    if mab != 0.0:
+                        for mb in range(cnt[b]):
+                            M[ia, idx[b, mb]] += ca * coef[b, mb] * mab
+
+    return assemble
+
+
+_ASSEMBLE = None
+
+
+def _assemble(*args):
+    global _ASSEMBLE
+    if _ASSEMBLE is None:
+        _ASSEMBLE = _make_assemble(_battery_eval())
+    _ASSEMBLE(*args)
+
+
+_FREE_RHS = None
+
+
+def _free_rhs(y, n, p, idx, coef, cnt, M_lin, K_lin, D):
+    global _FREE_RHS
+    if _FREE_RHS is None:
+        if _ASSEMBLE is None:
+            _assemble_init()
+        asm = _ASSEMBLE
+
+        @numba.njit(cache=False)
+        def free_rhs(y, n, p, idx, coef, cnt, M_lin, K_lin, D):
+            q = y[:n]
+            qd = y[n:]
+            z = np.zeros(8)
+            M = np.empty((n, n))
+            F = np.empty(n)
+            asm(q, qd, z, z, z, p, idx, coef, cnt, M_lin, K_lin, D, M, F)
+            out = np.empty(2 * n)
+            out[:n] = qd
+            out[n:] = np.linalg.solve(M, F)
+            return out
+
+        _FREE_RHS = free_rhs
+    return _FREE_RHS(y, n, p, idx, coef, cnt, M_lin, K_lin, D)
+
+
+def _assemble_init():
+    global _ASSEMBLE
+    _ASSEMBLE = _make_assemble(_battery_eval())
