@@ -211,12 +211,22 @@ class Parameters(_Section):
     damping: Damping = Damping()
     absorbers: dict[str, Absorber] = Field(default_factory=_default_absorbers)
 
+    @field_validator("absorbers", mode="before")
+    @classmethod
+    def _known_sites(cls, v: Any) -> Any:
+        # before the Absorber tables are validated, so that an empty [absorbers.D1] is reported as
+        # an unknown site rather than as missing mass/f/zeta
+        if isinstance(v, dict):
+            for name in v:
+                if name not in ABSORBER_NAMES:
+                    raise ValueError(
+                        f"absorbers.{name}: unknown absorber site {name!r}; allowed: {', '.join(ABSORBER_NAMES)}"
+                    )
+        return v
+
     @field_validator("absorbers")
     @classmethod
-    def _known_sites(cls, v: dict[str, Absorber]) -> dict[str, Absorber]:
-        for name in v:
-            if name not in ABSORBER_NAMES:
-                raise ValueError(f"unknown absorber site {name!r}; allowed: {', '.join(ABSORBER_NAMES)}")
+    def _site_order(cls, v: dict[str, Absorber]) -> dict[str, Absorber]:
         return {n: v[n] for n in ABSORBER_NAMES if n in v}
 
     @model_validator(mode="after")
@@ -310,7 +320,12 @@ def _format_validation_error(exc: ValidationError, source: str | None) -> str:
             continue
         rng = _field_range(model, loc[-1]) if model is not None else ""
         msg = err["msg"].removeprefix("Value error, ")
-        text = f"{field} = {value!r}: {msg}"
+        if err["type"] == "missing":
+            text = f"{field}: missing required value"
+        elif isinstance(value, dict):  # a whole table was refused: its message names the field, no dump
+            text = msg if field == "(parameters)" or msg.startswith(field) else f"{field}: {msg}"
+        else:
+            text = f"{field} = {value!r}: {msg}"
         if rng and err["type"] in {"greater_than", "greater_than_equal", "less_than", "less_than_equal", "finite_number"}:
             text += f"; allowed range {rng}"
         elif rng and "range" not in msg:
@@ -336,9 +351,12 @@ def from_dict(data: dict[str, Any], *, source: str | None = None, overlay: bool 
 
     Absorber tables named in ``data`` are laid over the default absorber of that site (so a
     design file may give only ``f`` and ``zeta``); a site given as an empty table keeps the defaults.
+    An empty ``absorbers`` table means no absorbers (as written by ``to_toml`` for that case).
     """
     if overlay:
         merged = _deep_merge(Parameters().to_dict(), data)
+        if data.get("absorbers") == {}:
+            merged["absorbers"] = {}
     else:
         merged = data
     try:

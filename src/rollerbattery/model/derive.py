@@ -31,7 +31,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from . import elements as _elements
 
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 
 
 # -- symbolic derivation -----------------------------------------------------------------------
@@ -109,7 +109,7 @@ class _Printer(PythonCodePrinter):
         if e.is_Integer and 1 < int(e) <= 4:
             s = self._print(b)
             s = s if b.is_Symbol else f"({s})"
-            return "*".join([s] * int(e))
+            return "(" + "*".join([s] * int(e)) + ")"
         if e.is_Integer and -4 <= int(e) < 0:
             return f"1.0/({self._print(b ** (-e))})"
         return super()._print_Pow(expr, rational=rational)

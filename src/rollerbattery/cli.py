@@ -1,0 +1,138 @@
+"""Command-line interface: ``rollerbattery <command> --help``."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from . import parameters as _params
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Dynamics of ropeway roller batteries and design of their vibration absorbers.")
+
+ParamsOpt = Annotated[Optional[Path], typer.Option("--params", help="TOML file laid over the default parameters.")]
+AbsorbersOpt = Annotated[str, typer.Option(
+    "--absorbers", help="none | paper-linear-skew | paper-linear-nonsym | paper-nonlinear | FILE.toml")]
+
+
+def _fail(msg: str, code: int = 2) -> None:
+    typer.echo(msg, err=True)
+    raise typer.Exit(code)
+
+
+def _load(params: Path | None, absorbers: str | None):
+    try:
+        p = _params.load(params)
+        if absorbers is not None:
+            p = p.with_absorbers(absorbers)
+        return p
+    except _params.ParameterError as exc:
+        _fail(str(exc))
+
+
+@app.command("params")
+def params_cmd(params: ParamsOpt = None) -> None:
+    """Print the parameter set (defaults, or FILE laid over them) as TOML."""
+    typer.echo(_load(params, None).to_toml(), nl=False)
+
+
+def modal_report(absorbers: str, n_modes: int, params: Path | None = None):
+    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows)."""
+    from .linear.modal import modal_analysis
+    from .model.system import System
+    from .reference import modal_table
+
+    p = _load(params, absorbers)
+    system = System(p)
+    result = modal_analysis(system.linearize(), n_modes)
+    paper = modal_table(absorbers) if params is None else None
+    rows = []
+    for k in range(result.n_modes):
+        row = {"index": k + 1, "f": float(result.f[k]), "zeta": float(result.zeta[k])}
+        if paper is not None and k < len(paper["f"]):
+            row.update({"f_paper": float(paper["f"][k]), "zeta_paper": float(paper["zeta"][k]),
+                        "f_rel_diff": float(result.f[k] / paper["f"][k] - 1.0),
+                        "zeta_diff_pp": float(100 * (result.zeta[k] - paper["zeta"][k]))})
+        rows.append(row)
+    return result, system, rows, (paper["table"] if paper else None)
+
+
+@app.command()
+def modal(
+    absorbers: AbsorbersOpt = "none",
+    modes: Annotated[Optional[int], typer.Option("--modes", help="number of modes (default 9, or 16 with absorbers)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for mode-shape figures (Figs. 5-7)")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the modal result")] = None,
+    params: ParamsOpt = None,
+) -> None:
+    """Natural frequencies, damping ratios and mode shapes beside the paper's Tables 1, 4, 5."""
+    t0 = time.perf_counter()
+    n = modes if modes is not None else (9 if absorbers == "none" else 16)
+    result, system, rows, table = modal_report(absorbers, n, params)
+    if out is not None:
+        result.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        for m in (1, 2, 8):
+            if m <= result.n_modes:
+                result.plot(modes=(m,), system=system, path=plot / f"mode{m}.png")
+    if as_json:
+        d = result.to_dict()
+        for mode in d["modes"]:
+            mode.pop("shape")
+        d["paper_table"] = table
+        d["comparison"] = rows
+        d["wall_s"] = time.perf_counter() - t0
+        typer.echo(json.dumps(d, indent=1))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    dom = result.dominant()
+    tab = Table(title=f"Modes, absorbers: {absorbers}" + (f" (paper: {table})" if table else ""))
+    for c in ("mode", "f", "f paper", "diff", "zeta %", "zeta % paper", "diff pp", "modal mass", "dominant"):
+        tab.add_column(c, justify="right")
+    for k, row in enumerate(rows):
+        fp = row.get("f_paper")
+        tab.add_row(str(k + 1), f"{row['f']:.4f}", "" if fp is None else f"{fp:.3f}",
+                    "" if fp is None else f"{100 * row['f_rel_diff']:+.1f} %", f"{100 * row['zeta']:.2f}",
+                    "" if fp is None else f"{100 * row['zeta_paper']:.2f}",
+                    "" if fp is None else f"{row['zeta_diff_pp']:+.2f}", f"{result.modal_mass[k]:.3g}", dom[k])
+    Console(width=130).print(tab)
+    typer.echo("modal mass: max-normalized shapes (the paper's normalization is unknown; not compared)")
+
+
+@app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("results"),
+    budget: Annotated[str, typer.Option("--budget", help="quick | full")] = "quick",
+) -> None:
+    """Recompute the paper's results that are implemented so far (now: Tables 1, 4, 5 and Figs. 5-7)."""
+    if budget not in ("quick", "full"):
+        _fail(f"--budget {budget!r}: allowed values are quick, full")
+    from .report import modal_section
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    summary = modal_section(out)
+    (out / "results.json").write_text(json.dumps(summary, indent=1))
+    typer.echo(f"wrote {out}/ (summary.md, results.json, netCDF, figures) in {time.perf_counter() - t0:.1f} s")
+
+
+def main() -> None:
+    """Console entry point."""
+    try:
+        app()
+    except _params.ParameterError as exc:  # pragma: no cover - commands catch their own
+        typer.echo(str(exc), err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

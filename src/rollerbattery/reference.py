@@ -1,0 +1,39 @@
+"""The reference paper's tables, shipped with the package (nondimensional, as printed).
+
+Frequencies are in cycles per unit nondimensional time; damping ratios in the JSON are in percent
+(as printed) and are returned here as fractions where said.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+MODAL_TABLES = {
+    "none": "table1_uncontrolled_modes",
+    "paper-linear-skew": "table4_modes_with_linear_absorbers_skew",
+    "paper-linear-nonsym": "table5_modes_with_linear_absorbers_nonsym",
+}
+"""Which paper table holds the modes of each absorber configuration."""
+
+
+@lru_cache(maxsize=1)
+def tables() -> dict[str, Any]:
+    """All transcribed tables (the packaged copy of ``paper_tables.json``)."""
+    return json.loads(resources.files("rollerbattery.data").joinpath("paper_tables.json").read_text(encoding="utf-8"))
+
+
+def modal_table(absorbers: str) -> dict[str, np.ndarray] | None:
+    """Paper modes for an absorber configuration: ``f``, ``zeta`` (fraction), ``M``, ``K``; None if the paper has none."""
+    key = MODAL_TABLES.get(absorbers)
+    if key is None:
+        return None
+    t = tables()[key]
+    rows = np.array(t["rows"], dtype=float)
+    cols = t["columns"]
+    return {"table": key, "f": rows[:, cols.index("f")], "zeta": rows[:, cols.index("zeta_pct")] / 100.0,
+            "M": rows[:, cols.index("M")], "K": rows[:, cols.index("K")]}
