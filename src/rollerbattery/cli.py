@@ -41,8 +41,11 @@ def params_cmd(params: ParamsOpt = None) -> None:
     typer.echo(_load(params, None).to_toml(), nl=False)
 
 
-def modal_report(absorbers: str, n_modes: int, params: Path | None = None):
-    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows)."""
+def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compare: bool | None = None):
+    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows, table name).
+
+    The paper's table is compared when ``compare`` is true (default: only for the default parameters).
+    """
     from .linear.modal import modal_analysis
     from .model.system import System
     from .reference import modal_table
@@ -50,7 +53,7 @@ def modal_report(absorbers: str, n_modes: int, params: Path | None = None):
     p = _load(params, absorbers)
     system = System(p)
     result = modal_analysis(system.linearize(), n_modes)
-    paper = modal_table(absorbers) if params is None else None
+    paper = modal_table(absorbers) if (params is None if compare is None else compare) else None
     rows = []
     for k in range(result.n_modes):
         row = {"index": k + 1, "f": float(result.f[k]), "zeta": float(result.zeta[k])}
@@ -112,6 +115,7 @@ def modal(
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("results"),
     budget: Annotated[str, typer.Option("--budget", help="quick | full")] = "quick",
+    params: ParamsOpt = None,
 ) -> None:
     """Recompute the paper's results that are implemented so far (now: Tables 1, 4, 5 and Figs. 5-7)."""
     if budget not in ("quick", "full"):
@@ -120,7 +124,8 @@ def reproduce(
 
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    summary = modal_section(out)
+    _load(params, None)  # refuse a bad file before any work
+    summary = modal_section(out, params)
     (out / "results.json").write_text(json.dumps(summary, indent=1))
     typer.echo(f"wrote {out}/ (summary.md, results.json, netCDF, figures) in {time.perf_counter() - t0:.1f} s")
 

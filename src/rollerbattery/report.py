@@ -27,16 +27,18 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def modal_section(out: Path) -> dict:
+def modal_section(out: Path, params: Path | None = None) -> dict:
     """Run the three modal analyses, write their files into ``out`` and return the numbers."""
     from .cli import modal_report
 
     lines = ["# rollerbattery: modal analysis beside the paper", "",
              f"package {version('rollerbattery')}, commit {_git_commit()}, python {platform.python_version()}", ""]
+    if params is not None:
+        lines += [f"parameters: {params} laid over the defaults", ""]
     summary: dict = {"modal": {}}
     for absorbers, n in (("none", 9), ("paper-linear-skew", 16), ("paper-linear-nonsym", 16)):
         t0 = time.perf_counter()
-        result, system, rows, table = modal_report(absorbers, n)
+        result, system, rows, table = modal_report(absorbers, n, params, compare=True)
         result.to_netcdf(out / f"modal_{absorbers}.nc")
         if absorbers == "none":
             for m in (1, 2, 8):
