@@ -275,16 +275,6 @@ def _sparse_rows(A: np.ndarray):
 
 
 # -- compiled kernels --------------------------------------------------------------------------
-_BATTERY_EVAL = None
-
-
-def _battery_eval():
-    global _BATTERY_EVAL
-    if _BATTERY_EVAL is None:
-        _BATTERY_EVAL = generated().battery_eval
-    return _BATTERY_EVAL
-
-
 @numba.njit(cache=True)
 def _gather(idx, coef, cnt, q):
     u = np.zeros(idx.shape[0])
@@ -296,8 +286,10 @@ def _gather(idx, coef, cnt, q):
     return u
 
 
-def _make_assemble(battery_eval):
-    @numba.njit(cache=False)
+def _make_kernels(battery_eval):
+    """Compile the global assembly and the free-vibration right-hand side around the generated element."""
+
+    @numba.njit
     def assemble(q, qd, h, hd, hdd, p, idx, coef, cnt, M_lin, K_lin, D, M, F):
         nu = idx.shape[0]
         u = _gather(idx, coef, cnt, q)
@@ -323,46 +315,33 @@ def _make_assemble(battery_eval):
                         for mb in range(cnt[b]):
                             M[ia, idx[b, mb]] += ca * coef[b, mb] * mab
 
-    return assemble
+    @numba.njit
+    def free_rhs(y, n, p, idx, coef, cnt, M_lin, K_lin, D):
+        z = np.zeros(8)
+        M = np.empty((n, n))
+        F = np.empty(n)
+        assemble(y[:n], y[n:], z, z, z, p, idx, coef, cnt, M_lin, K_lin, D, M, F)
+        out = np.empty(2 * n)
+        out[:n] = y[n:]
+        out[n:] = np.linalg.solve(M, F)
+        return out
+
+    return assemble, free_rhs
 
 
-_ASSEMBLE = None
+_KERNELS: tuple | None = None
 
 
-def _assemble(*args):
-    global _ASSEMBLE
-    if _ASSEMBLE is None:
-        _ASSEMBLE = _make_assemble(_battery_eval())
-    _ASSEMBLE(*args)
+def _kernels() -> tuple:
+    global _KERNELS
+    if _KERNELS is None:
+        _KERNELS = _make_kernels(generated().battery_eval)
+    return _KERNELS
 
 
-_FREE_RHS = None
+def _assemble(*args) -> None:
+    _kernels()[0](*args)
 
 
-def _free_rhs(y, n, p, idx, coef, cnt, M_lin, K_lin, D):
-    global _FREE_RHS
-    if _FREE_RHS is None:
-        if _ASSEMBLE is None:
-            _assemble_init()
-        asm = _ASSEMBLE
-
-        @numba.njit(cache=False)
-        def free_rhs(y, n, p, idx, coef, cnt, M_lin, K_lin, D):
-            q = y[:n]
-            qd = y[n:]
-            z = np.zeros(8)
-            M = np.empty((n, n))
-            F = np.empty(n)
-            asm(q, qd, z, z, z, p, idx, coef, cnt, M_lin, K_lin, D, M, F)
-            out = np.empty(2 * n)
-            out[:n] = qd
-            out[n:] = np.linalg.solve(M, F)
-            return out
-
-        _FREE_RHS = free_rhs
-    return _FREE_RHS(y, n, p, idx, coef, cnt, M_lin, K_lin, D)
-
-
-def _assemble_init():
-    global _ASSEMBLE
-    _ASSEMBLE = _make_assemble(_battery_eval())
+def _free_rhs(*args) -> np.ndarray:
+    return _kernels()[1](*args)
