@@ -1,0 +1,315 @@
+"""Objectives of the linear absorber design stage and a fast tuning problem.
+
+The paper's objective (its Eq. 8) is the area under the acceleration frequency-response curves
+of the fifteen output points,
+
+    Lambda = sum_{points} integral_{f_min}^{f_max} |a_point(f)| df,
+
+with |a| = omega^2 sqrt(|X_e1|^2 + |X_e2|^2), the integral over the frequency f (cycles per unit
+nondimensional time) by the trapezoid rule on the FRC grid (default 0.02..0.40, 1001 points).
+:func:`frc_objective` evaluates it (and a peak and an H2-like variant) on an
+:class:`~rollerbattery.linear.frc.FRCResult`; :class:`LinearAbsorberProblem` evaluates it for
+many absorber tunings x = [f_A1, zeta_A1, ..., f_C, zeta_C] without rebuilding the model.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, _check_freqs, _check_quantity, frequency_response,
+                          output_matrix, roller_load)
+from ..model.system import POINTS, LinearSystem, System
+from ..parameters import ABSORBER_NAMES, TABLE2_MASSES, Absorber, Parameters
+
+OBJECTIVE_KINDS: tuple[str, ...] = ("area", "peak", "h2")
+"""``area``: sum of integrals of the amplitude (paper Eq. 8); ``peak``: largest amplitude;
+``h2``: sum of integrals of the squared amplitude."""
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in OBJECTIVE_KINDS:
+        raise ValueError(f"unknown objective kind {kind!r}; allowed: {', '.join(OBJECTIVE_KINDS)}")
+    return kind
+
+
+def _trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Trapezoid integral along the last axis (numpy-version independent)."""
+    if y.shape[-1] < 2:
+        return np.zeros(y.shape[:-1])
+    return 0.5 * ((y[..., 1:] + y[..., :-1]) * np.diff(x)).sum(axis=-1)
+
+
+def objective_from_amplitude(amp: np.ndarray, freqs: np.ndarray, kind: str = "area") -> float:
+    """Reduce amplitudes of shape (n_points, n_freqs) over the grid ``freqs`` (n_freqs,) to a scalar."""
+    _check_kind(kind)
+    if kind == "area":
+        return float(_trapezoid(amp, freqs).sum())
+    if kind == "peak":
+        return float(amp.max())
+    return float(_trapezoid(amp**2, freqs).sum())
+
+
+def frc_objective(result: FRCResult, kind: str = "area", quantity: str = "acceleration",
+                  points: Sequence[str] | None = None) -> float:
+    """Scalar objective of a frequency response.
+
+    Parameters
+    ----------
+    result : FRCResult
+    kind : {"area", "peak", "h2"}
+        ``area``: sum over points of the trapezoid integral over f of the amplitude (the paper's
+        Lambda, Eq. 8, for ``quantity="acceleration"``); ``peak``: maximum over points and
+        frequencies; ``h2``: sum over points of the integral over f of the squared amplitude.
+    quantity : {"acceleration", "velocity", "displacement"}
+        Amplitude omega^p |X| (Euclidean norm over the e1, e2 components).
+    points : sequence of str, optional
+        Outputs entering the objective (default: the fifteen points
+        :data:`~rollerbattery.model.system.POINTS`, which ``result`` must contain).
+
+    Notes
+    -----
+    On the default 1001-point grid ``area`` and ``h2`` agree with an 8001-point grid to better than
+    1e-4 relative (uncontrolled and Table 3 batteries); ``peak`` is the grid maximum, which for the
+    lightly damped uncontrolled battery underestimates the true peak by up to ~2 %.
+
+    Returns
+    -------
+    float
+        In (amplitude units) x (cycles per unit time) for ``area``, amplitude units for ``peak``,
+        their square x frequency for ``h2``.
+    """
+    _check_kind(kind)
+    _check_quantity(quantity)
+    pts = POINTS if points is None else ((points,) if isinstance(points, str) else tuple(points))
+    return objective_from_amplitude(result.amplitude(quantity, points=pts), result.freqs, kind)
+
+
+class LinearAbsorberProblem:
+    """Objective of the paper's linear absorber design stage as a fast function of the tuning.
+
+    In the linearization, absorber n's stiffness k_n = (2 pi f_n)^2 m_n and damping
+    d_n = 4 pi zeta_n f_n m_n enter only the diagonal entry of its own coordinate ``delta_n``
+    (checked at construction against a second linearization), so with K0, C0 the matrices for
+    k_n = d_n = 0,
+
+        K(x) = K0 + sum_n k_n e_n e_n^T,   C(x) = C0 + sum_n d_n e_n e_n^T,
+
+    and M does not depend on the tuning. One evaluation updates the state matrix, computes one
+    complex eigen-decomposition (2n x 2n) and sums the modal contributions for all frequencies.
+
+    Parameters
+    ----------
+    params : Parameters
+        Model parameters. The absorber masses are those of ``params.absorbers`` (the paper's
+        Table 2 by default; a site absent from ``params.absorbers`` takes the Table 2 mass);
+        their f and zeta are ignored (they are the design variables).
+    load : {"skew", "nonsym"} or array_like
+        Roller-force distribution (see :func:`~rollerbattery.linear.frc.roller_amplitudes`),
+        an array of 8 roller amplitudes, or a generalized force of shape (n,) in the DOFs of the
+        controlled system (``self.dofs``).
+    absorbers : sequence of str
+        Installed absorbers, in the order of the parameter vector (default all seven).
+    kind : {"area", "peak", "h2"}
+        Objective (see :func:`frc_objective`).
+    quantity : {"acceleration", "velocity", "displacement"}
+    freqs : array_like, optional
+        Frequency grid, cycles per unit time (default 0.02..0.40, 1001 points).
+    points : sequence of str, optional
+        Output points of the objective (default the fifteen :data:`POINTS`).
+    F : float
+        Force scale of a named load (default 4.14e-7).
+
+    Attributes
+    ----------
+    absorbers : tuple of str
+    masses : ndarray, shape (n_absorbers,)
+    dofs : tuple of str
+        DOFs of the controlled linearization (n = 30 + n_absorbers for the default mesh).
+    n_params : int
+        2 n_absorbers; x = [f_1, zeta_1, f_2, zeta_2, ...] (zeta as a fraction).
+    """
+
+    def __init__(self, params: Parameters, load="skew", absorbers: Sequence[str] = ABSORBER_NAMES,
+                 kind: str = "area", quantity: str = "acceleration", freqs=None,
+                 points: Sequence[str] | None = None, F: float = DEFAULT_FORCE) -> None:
+        self.kind = _check_kind(kind)
+        self.quantity = quantity
+        self._p = _check_quantity(quantity)
+        absorbers = (absorbers,) if isinstance(absorbers, str) else tuple(absorbers)
+        bad = [a for a in absorbers if a not in ABSORBER_NAMES]
+        if bad or len(set(absorbers)) != len(absorbers) or not absorbers:
+            raise ValueError(f"absorbers must be distinct names among {', '.join(ABSORBER_NAMES)}; got {absorbers}")
+        self.absorbers = absorbers
+        self.n_params = 2 * len(absorbers)
+        self.params = params
+        self.masses = np.array([params.absorbers[a].mass if a in params.absorbers else TABLE2_MASSES[a]
+                                for a in absorbers])
+        self.freqs = _check_freqs(freqs)
+        self.omega = 2 * np.pi * self.freqs
+        self.points = POINTS if points is None else ((points,) if isinstance(points, str) else tuple(points))
+        self._F = F
+        self._load_spec = load
+
+        # one linearization with every absorber installed at a reference tuning, then K0, C0
+        ref = self._installed(np.ones(len(absorbers)), np.zeros(len(absorbers)))
+        lin = System(params.with_absorbers(ref)).linearize()
+        self.dofs = tuple(lin.dofs)
+        self.n = lin.n
+        self._idx = np.array([lin.index(f"delta_{a}") for a in absorbers])
+        k_ref = np.array([ref[a].stiffness for a in absorbers])
+        d_ref = np.array([ref[a].damping for a in absorbers])
+        self.M = lin.M.copy()
+        self.K0 = lin.K.copy()
+        self.C0 = lin.C.copy()
+        self.K0[self._idx, self._idx] -= k_ref
+        self.C0[self._idx, self._idx] -= d_ref
+        self._check_diagonal_structure(lin)
+        self._lin = lin
+
+        self.load = self._controlled_load(lin, load)
+        names, J, _ = output_matrix(lin, self.points)
+        self._Jrows = J.reshape(-1, self.n)  # (2 n_points, n)
+        n = self.n
+        self._Minv = np.linalg.inv(self.M)
+        A0 = np.zeros((2 * n, 2 * n))
+        A0[:n, n:] = np.eye(n)
+        A0[n:, :n] = -self._Minv @ self.K0
+        A0[n:, n:] = -self._Minv @ self.C0
+        self._A0 = A0
+        self._Minv_cols = self._Minv[:, self._idx].copy()  # (n, n_absorbers)
+        self._b = np.zeros(2 * n, dtype=complex)
+        self._b[n:] = self._Minv @ self.load
+        self._iomega = 1j * self.omega
+        self._wp = self.omega**self._p
+        self._dfh = 0.5 * np.diff(self.freqs)
+        self._uncontrolled: float | None = None
+
+    # -- construction helpers ----------------------------------------------------------------------
+    def _installed(self, f: np.ndarray, zeta: np.ndarray) -> dict[str, Absorber]:
+        return {a: Absorber(mass=float(m), f=float(fi), zeta=float(z))
+                for a, m, fi, z in zip(self.absorbers, self.masses, f, zeta)}
+
+    def _check_diagonal_structure(self, lin: LinearSystem) -> None:
+        """Verify that the tuning enters K and C only on the absorber diagonal entries."""
+        na = len(self.absorbers)
+        f2, z2 = np.full(na, 0.37), np.full(na, 0.21)
+        other = self._installed(f2, z2)
+        lin2 = System(self.params.with_absorbers(other)).linearize()
+        K2, C2 = self.K0.copy(), self.C0.copy()
+        K2[self._idx, self._idx] += [other[a].stiffness for a in self.absorbers]
+        C2[self._idx, self._idx] += [other[a].damping for a in self.absorbers]
+        scale = max(np.abs(lin.K).max(), np.abs(lin.C).max(), 1e-300)
+        err = max(np.abs(K2 - lin2.K).max(), np.abs(C2 - lin2.C).max(), np.abs(self.M - lin2.M).max())
+        if err > 1e-12 * scale:  # pragma: no cover - would mean the model changed
+            raise RuntimeError("absorber stiffness/damping do not enter the linearization only on their own "
+                               f"diagonal entries (deviation {err:.3g}); LinearAbsorberProblem does not apply")
+
+    def _controlled_load(self, lin: LinearSystem, load) -> np.ndarray:
+        if isinstance(load, str) or np.asarray(load).shape == (8,):
+            return roller_load(lin, load, self._F)
+        p = np.asarray(load, dtype=float)
+        if p.shape != (lin.n,):
+            raise ValueError(f"load must be a kind (skew, nonsym), 8 roller amplitudes or shape ({lin.n},); "
+                             f"got shape {p.shape}")
+        return p
+
+    # -- parameter vector --------------------------------------------------------------------------
+    def _split(self, x) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_params,):
+            raise ValueError(f"x must have shape ({self.n_params},) = [f, zeta] per absorber "
+                             f"({', '.join(self.absorbers)}); got {x.shape}")
+        return x[0::2], x[1::2]
+
+    def absorbers_from_x(self, x) -> dict[str, Absorber]:
+        """Absorber table {name: Absorber(mass, f, zeta)} of a parameter vector (zeta as a fraction)."""
+        f, z = self._split(x)
+        return self._installed(f, z)
+
+    def x_from_absorbers(self, absorbers: dict[str, Absorber]) -> np.ndarray:
+        """Parameter vector [f_1, zeta_1, ...] of an absorber table (the masses are the problem's)."""
+        missing = [a for a in self.absorbers if a not in absorbers]
+        if missing:
+            raise ValueError(f"absorbers {', '.join(missing)} missing from the table")
+        return np.array([v for a in self.absorbers for v in (absorbers[a].f, absorbers[a].zeta)], dtype=float)
+
+    def stiffness_damping(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """k_n = (2 pi f_n)^2 m_n and d_n = 4 pi zeta_n f_n m_n, shapes (n_absorbers,)."""
+        f, z = self._split(x)
+        return (2 * np.pi * f) ** 2 * self.masses, 4 * np.pi * z * f * self.masses
+
+    def linear_system(self, x) -> LinearSystem:
+        """The controlled linearization for the tuning x (M, C(x), K(x))."""
+        k, d = self.stiffness_damping(x)
+        K, C = self.K0.copy(), self.C0.copy()
+        K[self._idx, self._idx] += k
+        C[self._idx, self._idx] += d
+        lin = self._lin
+        return LinearSystem(M=self.M.copy(), C=C, K=K, dofs=lin.dofs, B_h=lin.B_h, point_jacobians=lin.point_jacobians)
+
+    def response(self, x, outputs: Sequence[str] | None = None, method: str = "modal") -> FRCResult:
+        """Full :class:`FRCResult` of the tuning x on the problem's grid (for plots and reports)."""
+        return frequency_response(self.linear_system(x), self.load, self.freqs, outputs=outputs, method=method)
+
+    # -- objective ---------------------------------------------------------------------------------
+    def amplitudes(self, x) -> np.ndarray:
+        """Amplitudes omega^p |X| at the objective points, shape (n_points, n_freqs)."""
+        k, d = self.stiffness_damping(x)
+        n = self.n
+        A = self._A0.copy()
+        A[n:, self._idx] -= self._Minv_cols * k
+        A[n:, n + self._idx] -= self._Minv_cols * d
+        lam, V = np.linalg.eig(A)
+        beta = np.linalg.solve(V, self._b)
+        res = (self._Jrows @ V[:n]) * beta
+        X = res @ (1.0 / (self._iomega[None, :] - lam[:, None]))  # (2 n_points, n_freqs)
+        P = X.real**2 + X.imag**2
+        return np.sqrt(P[0::2] + P[1::2]) * self._wp
+
+    def evaluate(self, x) -> float:
+        """Objective for the tuning x = [f_1, zeta_1, ...]; ``inf`` for f <= 0, zeta < 0 or non-finite results."""
+        x = np.asarray(x, dtype=float)
+        f, z = self._split(x)
+        if not (np.all(np.isfinite(x)) and np.all(f > 0) and np.all(z >= 0)):
+            return math.inf
+        try:
+            amp = self.amplitudes(x)
+        except np.linalg.LinAlgError:
+            return math.inf
+        if self.kind == "area":
+            val = float((self._dfh * (amp[:, 1:] + amp[:, :-1])).sum())
+        else:
+            val = objective_from_amplitude(amp, self.freqs, self.kind)
+        return val if math.isfinite(val) else math.inf
+
+    __call__ = evaluate
+
+    def evaluate_batch(self, X) -> np.ndarray:
+        """Objectives of the rows of X, shape (m, n_params) -> (m,)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.ndim != 2 or X.shape[1] != self.n_params:
+            raise ValueError(f"X must have shape (m, {self.n_params}); got {X.shape}")
+        return np.array([self.evaluate(x) for x in X])
+
+    def uncontrolled_objective(self) -> float:
+        """Objective of the battery without absorbers under the same roller forces (cached)."""
+        if self._uncontrolled is None:
+            bare = System(self.params.with_absorbers(None)).linearize()
+            spec = self._load_spec
+            if isinstance(spec, str) or np.asarray(spec).shape == (8,):
+                p = roller_load(bare, spec, self._F)
+            else:  # generalized force of the controlled system: drop the absorber coordinates
+                p = np.array([self.load[self.dofs.index(d)] for d in bare.dofs])
+            res = frequency_response(bare, p, self.freqs, outputs=self.points)
+            self._uncontrolled = frc_objective(res, self.kind, self.quantity, self.points)
+        return self._uncontrolled
+
+    def __repr__(self) -> str:
+        return (f"LinearAbsorberProblem(absorbers={self.absorbers}, kind={self.kind!r}, quantity={self.quantity!r}, "
+                f"n_freqs={len(self.freqs)}, n_dofs={self.n})")
+
+
+__all__ = ["OBJECTIVE_KINDS", "QUANTITIES", "frc_objective", "objective_from_amplitude", "LinearAbsorberProblem"]
