@@ -41,30 +41,6 @@ def params_cmd(params: ParamsOpt = None) -> None:
     typer.echo(_load(params, None).to_toml(), nl=False)
 
 
-def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compare: bool | None = None):
-    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows, table name).
-
-    The paper's table is compared when ``compare`` is true (default: only for the default parameters).
-    """
-    from .linear.modal import modal_analysis
-    from .model.system import System
-    from .reference import modal_table
-
-    p = _load(params, absorbers)
-    system = System(p)
-    result = modal_analysis(system.linearize(), n_modes)
-    paper = modal_table(absorbers) if (params is None if compare is None else compare) else None
-    rows = []
-    for k in range(result.n_modes):
-        row = {"index": k + 1, "f": float(result.f[k]), "zeta": float(result.zeta[k])}
-        if paper is not None and k < len(paper["f"]):
-            row.update({"f_paper": float(paper["f"][k]), "zeta_paper": float(paper["zeta"][k]),
-                        "f_rel_diff": float(result.f[k] / paper["f"][k] - 1.0),
-                        "zeta_diff_pp": float(100 * (result.zeta[k] - paper["zeta"][k]))})
-        rows.append(row)
-    return result, system, rows, (paper["table"] if paper else None)
-
-
 @app.command()
 def modal(
     absorbers: AbsorbersOpt = "none",
@@ -77,7 +53,12 @@ def modal(
     """Natural frequencies, damping ratios and mode shapes beside the paper's Tables 1, 4, 5."""
     t0 = time.perf_counter()
     n = modes if modes is not None else (9 if absorbers == "none" else 16)
-    result, system, rows, table = modal_report(absorbers, n, params)
+    from .report import modal_report
+
+    try:
+        result, system, rows, table = modal_report(absorbers, n, params)
+    except _params.ParameterError as exc:
+        _fail(str(exc))
     if out is not None:
         result.to_netcdf(out)
     if plot is not None:

@@ -16,7 +16,7 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -33,9 +33,6 @@ class ParameterError(ValueError):
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
-
-
-Positive = Field(gt=0)
 
 
 class Geometry(_Section):
@@ -423,5 +420,3 @@ def absorbers_to_toml(absorbers: dict[str, Absorber]) -> str:
     """A design file that ``load_absorbers`` (and ``--absorbers FILE.toml``) reads back."""
     return tomli_w.dumps({"absorbers": {n: a.model_dump() for n, a in absorbers.items()}})
 
-
-Kind = Literal["linear", "nonlinear"]

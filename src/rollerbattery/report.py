@@ -12,11 +12,36 @@ import time
 from importlib.metadata import version
 from pathlib import Path
 
+from . import parameters as _params
 from .reference import MODAL_TABLES
 
 F_TOL = {"none": 0.02, "paper-linear-skew": 0.01, "paper-linear-nonsym": 0.01}
 """Acceptance tolerances on relative frequency differences (issue 2)."""
 ZETA_TOL_PP = 0.1
+
+
+def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compare: bool | None = None):
+    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows, table name).
+
+    The paper's table is compared when ``compare`` is true (default: only for the default parameters).
+    """
+    from .linear.modal import modal_analysis
+    from .model.system import System
+    from .reference import modal_table
+
+    p = _params.load(params).with_absorbers(absorbers)
+    system = System(p)
+    result = modal_analysis(system.linearize(), n_modes)
+    paper = modal_table(absorbers) if (params is None if compare is None else compare) else None
+    rows = []
+    for k in range(result.n_modes):
+        row = {"index": k + 1, "f": float(result.f[k]), "zeta": float(result.zeta[k])}
+        if paper is not None and k < len(paper["f"]):
+            row.update({"f_paper": float(paper["f"][k]), "zeta_paper": float(paper["zeta"][k]),
+                        "f_rel_diff": float(result.f[k] / paper["f"][k] - 1.0),
+                        "zeta_diff_pp": float(100 * (result.zeta[k] - paper["zeta"][k]))})
+        rows.append(row)
+    return result, system, rows, (paper["table"] if paper else None)
 
 
 def _git_commit() -> str:
@@ -29,8 +54,6 @@ def _git_commit() -> str:
 
 def modal_section(out: Path, params: Path | None = None) -> dict:
     """Run the three modal analyses, write their files into ``out`` and return the numbers."""
-    from .cli import modal_report
-
     lines = ["# rollerbattery: modal analysis beside the paper", "",
              f"package {version('rollerbattery')}, commit {_git_commit()}, python {platform.python_version()}", ""]
     if params is not None:

@@ -23,7 +23,7 @@ from ..parameters import ABSORBER_NAMES, Parameters
 from . import beam as _beam
 from . import cable as _cable
 from .derive import generated
-from .elements import ABSORBER_DOFS, BATTERY_ANGLES, BATTERY_PARAMS
+from .elements import BATTERY_ANGLES, BATTERY_PARAMS
 from .geometry import cable_nodes, roller_nodes
 
 POINTS: tuple[str, ...] = ("P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8", "A1", "A2", "A3", "A4", "B1", "B2", "C")
@@ -256,10 +256,6 @@ def battery_parameter_vector(params: Parameters) -> np.ndarray:
             vals.update({f"m_{n}": a.mass, f"k_{n}": a.stiffness, f"c_{n}": a.damping,
                          f"xik_{n}": a.xi_k, f"xid_{n}": a.xi_d, f"x_{n}": a.x})
     return np.array([vals[k] for k in BATTERY_PARAMS], dtype=float)
-
-
-def absorber_dof_names(absorbers) -> tuple[str, ...]:
-    return tuple(d for d in ABSORBER_DOFS if d.removeprefix("delta_") in absorbers)
 
 
 def _sparse_rows(A: np.ndarray):
