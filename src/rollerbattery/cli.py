@@ -95,20 +95,44 @@ def modal(
 @app.command()
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("results"),
-    budget: Annotated[str, typer.Option("--budget", help="quick | full")] = "quick",
+    budget: Annotated[str, typer.Option("--budget", help="quick (reduced DE budgets) | full (the paper's)")] = "quick",
+    workers: Annotated[Optional[int], typer.Option("--workers", help="processes for the design populations (-1: one per CPU)")] = None,
+    scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="dask.distributed scheduler address, e.g. tcp://host:8786")] = None,
     params: ParamsOpt = None,
 ) -> None:
-    """Recompute the paper's results that are implemented so far (now: Tables 1, 4, 5 and Figs. 5-7)."""
-    if budget not in ("quick", "full"):
-        _fail(f"--budget {budget!r}: allowed values are quick, full")
-    from .report import modal_section
+    """Recompute the paper's study into OUT/index.html (the report), results.json, netCDF and figures."""
+    from .report import BUDGETS, run_reproduction
 
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
+    if budget not in BUDGETS:
+        _fail(f"--budget {budget!r}: allowed values are {', '.join(BUDGETS)}")
+    if workers is not None and scheduler is not None:
+        _fail("--workers and --scheduler are exclusive")
+    if workers is not None and workers < 1 and workers != -1:
+        _fail(f"--workers {workers}: give a positive number of processes or -1")
     _load(params, None)  # refuse a bad file before any work
-    summary = modal_section(out, params)
-    (out / "results.json").write_text(json.dumps(summary, indent=1))
-    typer.echo(f"wrote {out}/ (summary.md, results.json, netCDF, figures) in {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
+    client = None
+    if scheduler is not None:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            _fail("--scheduler needs dask.distributed: pip install 'rollerbattery[dask]'")
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            _fail(f"--scheduler {scheduler}: cannot connect ({exc})")
+    try:
+        doc = run_reproduction(out, BUDGETS[budget], params=params, workers=client if client is not None else workers,
+                               progress=True)
+    finally:
+        if client is not None:
+            client.close()
+    failed = [n for n, st in doc["stages"].items() if st["status"] == "failed"]
+    pending = [n for n, st in doc["stages"].items() if st["status"] == "pending"]
+    typer.echo(f"wrote {out}/index.html (open it in a browser), results.json, summary.md, data/, figures/ "
+               f"in {time.perf_counter() - t0:.1f} s; pending stages: {', '.join(pending) or 'none'}")
+    if failed:
+        _fail(f"stages failed: {', '.join(failed)} (tracebacks in {out}/index.html and results.json)", code=1)
 
 
 def main() -> None:

@@ -1,16 +1,56 @@
-"""Reproduction report (so far: the modal analyses of Tables 1, 4, 5 and Figs. 5-7).
+"""Reproduction of the paper as a list of stages, and the report they produce.
 
-Writes tables with the paper's value, ours and the difference into ``summary.md``; the data into
-netCDF files; the figures as PNG. Issue 6 extends this to the full HTML report.
+``rollerbattery reproduce`` runs the stages of :data:`STAGES` in order. Each stage recomputes a part of
+the paper's study and returns a :class:`StageResult`: comparison tables (rows of paper value, ours,
+differences and a tolerance), figures (PNG files captioned with the paper figure they correspond to),
+netCDF data files and plain numbers. :func:`run_reproduction` then writes, into the output directory,
+
+* ``index.html``: the self-contained report (inline CSS, no script, no network; see
+  :mod:`rollerbattery.report_html`), with a "Model choices" section from ``docs/model.md`` and a
+  provenance block;
+* ``results.json``: every number of every stage, the provenance and the coverage of the paper;
+* ``summary.md``: the tables as markdown;
+* ``figures/*.png``, ``data/*.nc`` (and other data files such as the designs' TOML).
+
+A stage whose physics is not implemented yet is declared *pending*: it appears in the report with the
+paper items it will cover and what it waits for, and produces no numbers. Nothing is faked.
+
+How to add a stage
+------------------
+1. Write a function ``my_stage(ctx: Context) -> StageResult`` in any module (the existing ones are in
+   :mod:`rollerbattery.report_stages`). Use ``ctx.params`` (the :class:`~rollerbattery.parameters.Parameters`),
+   ``ctx.budget`` (sizes and seeds, :class:`Budget`; add a field there if your stage has a cost knob, with
+   a value for each of :data:`BUDGETS`), ``ctx.workers`` (``None``, an int or a dask client, for
+   :func:`~rollerbattery.design.evolution.evolve`), ``ctx.figure_path(name)`` and ``ctx.data_path(name)``
+   for output files, ``ctx.results[other_stage].data`` for the numbers of a stage listed in ``requires``,
+   and ``ctx.progress(done, total)`` to move the stage's progress bar.
+2. Return ``StageResult(tables=[Table(...)], figures=[Figure(...)], netcdf=[...], data={...},
+   notes=[...])``. A :class:`Row` compares one number with the paper: give ``paper=None`` when the paper
+   prints no value, and a ``tolerance`` (with ``tol_kind``) only when an issue states one; rows beyond it are
+   highlighted. ``data`` must be JSON-ready (it goes to ``results.json`` and to dependent stages).
+3. In :data:`STAGES`, replace the stage's ``pending=...`` entry by ``run="module:function"`` (or add a new
+   :class:`Stage`), with ``covers`` naming the paper's tables and figures and ``requires`` the stages it
+   reads. The order of :data:`STAGES` is the execution order.
+4. Add the stage to the browser test's budget if it needs a cost knob (``tests/test_report_browser.py``)
+   and check that ``make reproduce`` stays within its time limit.
 """
 
 from __future__ import annotations
 
+import importlib
+import json
+import math
+import os
 import platform
 import subprocess
+import sys
 import time
+import traceback
+from dataclasses import asdict, dataclass, field, replace
+from datetime import datetime, timezone
 from importlib.metadata import version
 from pathlib import Path
+from typing import Any, Callable, Sequence
 
 from . import parameters as _params
 from .reference import MODAL_TABLES
@@ -18,12 +58,727 @@ from .reference import MODAL_TABLES
 F_TOL = {"none": 0.02, "paper-linear-skew": 0.01, "paper-linear-nonsym": 0.01}
 """Acceptance tolerances on relative frequency differences (issue 2)."""
 ZETA_TOL_PP = 0.1
+"""Acceptance tolerance on damping ratios, percentage points (issue 2, Table 1)."""
 
 
+# -- comparison rows, tables, figures --------------------------------------------------------------
+TOL_KINDS = ("rel", "abs", "max_rel")
+"""How a :class:`Row`'s tolerance applies: ``rel``: |ours/paper - 1| <= tol; ``abs``: |ours - paper| <= tol
+(in the row's units, e.g. percentage points); ``max_rel``: ours/paper - 1 <= tol (one-sided: ours may be
+smaller than the paper's value by any amount)."""
+
+
+def _num(v: Any) -> float | None:
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+@dataclass
+class Row:
+    """One number of ours beside the paper's.
+
+    Parameters
+    ----------
+    quantity : str
+        What the number is (e.g. ``"mode 1: f"``).
+    paper : float or None
+        The paper's value (``None`` when the paper prints none).
+    ours : float or None
+        Our value (``None`` when we have none).
+    tolerance : float or None
+        Acceptance tolerance from the issues, or ``None`` (the difference is shown, not judged).
+    tol_kind : {"rel", "abs", "max_rel"}
+        How ``tolerance`` applies (see :data:`TOL_KINDS`).
+    unit : str
+        Unit of ``paper`` and ``ours`` (and of an absolute difference), e.g. ``"%"``.
+    extra : dict
+        Further cells, keyed by the table's ``extra_columns``.
+    """
+
+    quantity: str
+    paper: float | None
+    ours: float | None
+    tolerance: float | None = None
+    tol_kind: str = "rel"
+    unit: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.tol_kind not in TOL_KINDS:
+            raise ValueError(f"tol_kind {self.tol_kind!r}: allowed {', '.join(TOL_KINDS)}")
+        self.paper = _num(self.paper)
+        self.ours = _num(self.ours)
+
+    @property
+    def abs_diff(self) -> float | None:
+        """ours - paper (``None`` when either is missing)."""
+        if self.paper is None or self.ours is None:
+            return None
+        return self.ours - self.paper
+
+    @property
+    def rel_diff(self) -> float | None:
+        """ours / paper - 1 (``None`` when either is missing or paper is 0)."""
+        if self.paper is None or self.ours is None or self.paper == 0:
+            return None
+        return self.ours / self.paper - 1.0
+
+    @property
+    def within(self) -> bool | None:
+        """Whether the difference is within the tolerance (``None``: no tolerance or no comparison)."""
+        if self.tolerance is None:
+            return None
+        d = self.abs_diff if self.tol_kind == "abs" else self.rel_diff
+        if d is None:
+            return None
+        if self.tol_kind == "max_rel":
+            return d <= self.tolerance
+        return abs(d) <= self.tolerance
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: quantity, paper, ours, rel_diff, abs_diff, tolerance, tol_kind, within, unit, extra."""
+        return {"quantity": self.quantity, "paper": self.paper, "ours": self.ours, "rel_diff": self.rel_diff,
+                "abs_diff": self.abs_diff, "tolerance": self.tolerance, "tol_kind": self.tol_kind,
+                "within": self.within, "unit": self.unit, "extra": dict(self.extra)}
+
+
+@dataclass
+class Table:
+    """A comparison table of a stage.
+
+    Parameters
+    ----------
+    title : str
+        Heading shown in the report.
+    rows : list of Row
+        The compared numbers.
+    paper_ref : str or None
+        The paper's table this corresponds to (e.g. ``"Table 1"``), or ``None``.
+    note : str
+        A sentence under the table (what is compared, where the paper column comes from).
+    extra_columns : tuple of str
+        Names of extra cells of the rows (:attr:`Row.extra`), shown after the standard columns.
+    """
+
+    title: str
+    rows: list[Row]
+    paper_ref: str | None = None
+    note: str = ""
+    extra_columns: tuple[str, ...] = ()
+
+    @property
+    def n_beyond(self) -> int:
+        """Number of rows beyond their tolerance."""
+        return sum(r.within is False for r in self.rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of the table and its rows."""
+        return {"title": self.title, "paper_ref": self.paper_ref, "note": self.note,
+                "extra_columns": list(self.extra_columns), "n_beyond_tolerance": self.n_beyond,
+                "rows": [r.to_dict() for r in self.rows]}
+
+
+@dataclass
+class Figure:
+    """A figure file of a stage.
+
+    Parameters
+    ----------
+    path : str
+        Path relative to the output directory (e.g. ``"figures/fig5_mode1.png"``).
+    caption : str
+        Caption; it names the paper figure (e.g. ``"Paper Fig. 5: ..."``).
+    paper_ref : str or None
+        The paper's figure (e.g. ``"Fig. 5"``).
+    """
+
+    path: str
+    caption: str
+    paper_ref: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+
+STATUSES = ("ok", "failed", "skipped", "pending")
+"""``ok``: ran; ``failed``: raised (traceback in ``message``); ``skipped``: a required stage did not
+run; ``pending``: the stage's physics is not implemented yet."""
+
+
+@dataclass
+class StageResult:
+    """What a stage produced.
+
+    A stage function fills ``tables``, ``figures``, ``netcdf``, ``files``, ``data`` and ``notes``; the
+    runner fills ``name``, ``title``, ``covers``, ``status``, ``message`` and ``wall_s``.
+
+    Parameters
+    ----------
+    tables : list of Table
+        Comparison tables.
+    figures : list of Figure
+        Figure files.
+    netcdf : list of str
+        netCDF files written, relative to the output directory.
+    files : list of str
+        Other files written (e.g. designs as TOML), relative to the output directory.
+    data : dict
+        JSON-ready numbers (written to ``results.json``; read by dependent stages).
+    notes : list of str
+        Sentences shown at the top of the stage's section (budgets, caveats).
+    name : str
+        Stage name (from :class:`Stage`).
+    title : str
+        Stage title.
+    covers : tuple of str
+        Paper items the stage covers.
+    status : {"ok", "failed", "skipped", "pending"}
+        See :data:`STATUSES`.
+    message : str
+        Why the stage is pending or skipped, or the traceback of a failure.
+    wall_s : float
+        Wall-clock time of the stage, s.
+    """
+
+    tables: list[Table] = field(default_factory=list)
+    figures: list[Figure] = field(default_factory=list)
+    netcdf: list[str] = field(default_factory=list)
+    files: list[str] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    name: str = ""
+    title: str = ""
+    covers: tuple[str, ...] = ()
+    status: str = "ok"
+    message: str = ""
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of everything the stage produced."""
+        return {"name": self.name, "title": self.title, "covers": list(self.covers), "status": self.status,
+                "message": self.message, "wall_s": self.wall_s, "notes": list(self.notes),
+                "tables": [t.to_dict() for t in self.tables], "figures": [f.to_dict() for f in self.figures],
+                "netcdf": list(self.netcdf), "files": list(self.files), "data": self.data}
+
+
+# -- budgets and context ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Budget:
+    """Cost knobs of a reproduction run.
+
+    Parameters
+    ----------
+    name : str
+        Budget name, shown in the report.
+    de_popsize : int
+        Differential Evolution population (the paper: 25).
+    de_generations : int
+        Differential Evolution generations (the paper: 350 for the linear design).
+    frc_points : int
+        Points of the frequency grid of the FRCs and of the linear design objective (default 1001).
+    seed : int
+        Seed of the designs.
+    """
+
+    name: str
+    de_popsize: int = 25
+    de_generations: int = 350
+    frc_points: int = 1001
+    seed: int = 1
+
+    def describe(self) -> str:
+        """One sentence for the report."""
+        return (f"budget {self.name!r}: linear DE {self.de_popsize} members x {self.de_generations} generations, "
+                f"seed {self.seed}; FRC grid {self.frc_points} points on [0.02, 0.40]")
+
+
+BUDGETS: dict[str, Budget] = {
+    "quick": Budget("quick", de_popsize=25, de_generations=120),
+    "full": Budget("full", de_popsize=25, de_generations=350),
+}
+"""``quick``: reduced DE budgets (``make reproduce``); ``full``: the paper's budgets."""
+
+
+@dataclass
+class Context:
+    """What a stage function receives.
+
+    Parameters
+    ----------
+    out : Path
+        Output directory (the report's directory).
+    params : Parameters
+        The parameter set of the run.
+    params_path : Path or None
+        The ``--params`` file, if any.
+    budget : Budget
+        Cost knobs and seeds.
+    workers : None, int or map-like
+        Parallel evaluation for the designs (see :func:`~rollerbattery.design.evolution.evolve`).
+    results : dict of str to StageResult
+        Results of the stages run so far, by name.
+    progress : callable
+        ``progress(done, total)`` moves the current stage's progress bar.
+    """
+
+    out: Path
+    params: Any
+    params_path: Path | None
+    budget: Budget
+    workers: Any = None
+    results: dict[str, StageResult] = field(default_factory=dict)
+    progress: Callable[[float, float | None], None] = lambda done, total=None: None
+
+    def figure_path(self, name: str) -> Path:
+        """``out/figures/name`` (directory created)."""
+        p = self.out / "figures"
+        p.mkdir(parents=True, exist_ok=True)
+        return p / name
+
+    def data_path(self, name: str) -> Path:
+        """``out/data/name`` (directory created)."""
+        p = self.out / "data"
+        p.mkdir(parents=True, exist_ok=True)
+        return p / name
+
+    def rel(self, path: Path) -> str:
+        """``path`` relative to ``out``, with forward slashes (for the report and results.json)."""
+        return Path(path).resolve().relative_to(self.out.resolve()).as_posix()
+
+
+# -- the stage list --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Stage:
+    """One entry of the reproduction.
+
+    Parameters
+    ----------
+    name : str
+        Identifier (keys of ``results.json``).
+    title : str
+        Heading in the report.
+    covers : tuple of str
+        The paper's tables and figures it reproduces (e.g. ``("Table 1", "Fig. 5")``).
+    run : str or None
+        ``"module:function"`` of the stage function ``(Context) -> StageResult``; ``None`` for a pending stage.
+    requires : tuple of str
+        Stages whose results the function reads (it is skipped when one of them did not run).
+    pending : str
+        For a stage without ``run``: what it waits for.
+    """
+
+    name: str
+    title: str
+    covers: tuple[str, ...]
+    run: str | None = None
+    requires: tuple[str, ...] = ()
+    pending: str = ""
+
+    def function(self) -> Callable[[Context], StageResult]:
+        """Import and return the stage function."""
+        if self.run is None:
+            raise ValueError(f"stage {self.name!r} is pending: {self.pending}")
+        mod, _, fn = self.run.partition(":")
+        return getattr(importlib.import_module(mod), fn)
+
+
+STAGES: list[Stage] = [
+    Stage("inputs", "Inputs: the paper's absorber masses", ("Table 2",), run="rollerbattery.report_stages:inputs"),
+    Stage("modal", "Modal analysis without and with the paper's linear absorbers",
+          ("Table 1", "Table 4", "Table 5", "Fig. 5", "Fig. 6", "Fig. 7"), run="rollerbattery.report_stages:modal"),
+    Stage("frc", "Frequency-response curves with the paper's Table 3 absorbers",
+          ("Fig. 10", "Fig. 11", "Fig. 12", "Fig. 13"), run="rollerbattery.report_stages:frc"),
+    Stage("design_linear", "Differential-Evolution design of the linear absorbers, both load cases",
+          ("Table 3", "Fig. 14"), run="rollerbattery.report_stages:design_linear"),
+    Stage("design_linear_modal", "Modes of the battery with our linear designs",
+          ("Table 4", "Table 5"), run="rollerbattery.report_stages:design_linear_modal",
+          requires=("design_linear",)),
+    Stage("absorber_laws", "Force-displacement cycles of the nonlinearly visco-elastic absorber law",
+          ("Fig. 3", "Fig. 4"),
+          pending="a public API for the absorber force law of Eqs. 6-7 evaluated on a prescribed motion (issue 4)"),
+    Stage("transit_uncontrolled", "Vehicle transit without absorbers", ("Table 7", "Table 8", "Fig. 16",
+                                                                        "Fig. 17", "Fig. 18"),
+          pending="the transit integrator rollerbattery.transit (issue 4)"),
+    Stage("design_nonlinear", "Differential-Evolution design of the nonlinear absorbers on the transit",
+          ("Table 6", "Fig. 15"), requires=("transit_uncontrolled",),
+          pending="the transit integrator (issue 4) and the nonlinear design (issue 5)"),
+    Stage("transit_controlled", "Vehicle transit with the linear and the nonlinear absorbers",
+          ("Table 7", "Table 8", "Fig. 16", "Fig. 17", "Fig. 18", "Fig. 19", "Fig. 20", "Fig. 21"),
+          requires=("transit_uncontrolled", "design_linear", "design_nonlinear"),
+          pending="the transit integrator (issue 4) and the nonlinear design (issue 5)"),
+    Stage("animation", "Animation of the transit, uncontrolled beside controlled", (),
+          requires=("transit_controlled",), pending="the controlled transit (issues 4, 5)"),
+]
+"""The reproduction, in execution order (see "How to add a stage" in the module docstring)."""
+
+PAPER_ITEMS: tuple[str, ...] = (tuple(f"Table {i}" for i in range(1, 9))
+                                + tuple(f"Fig. {i}" for i in (3, 4, 5, 6, 7, *range(10, 22))))
+"""The paper's result tables and figures the report must cover (Figs. 1, 2, 8, 9 are sketches)."""
+
+
+def coverage(results: Sequence[StageResult]) -> dict[str, list[dict[str, str]]]:
+    """Which stages cover each paper item, and their status.
+
+    Parameters
+    ----------
+    results : sequence of StageResult
+        Results of a run (pending stages included).
+
+    Returns
+    -------
+    dict
+        ``{item: [{"stage": name, "status": status}, ...]}`` for every item of :data:`PAPER_ITEMS`.
+    """
+    cov: dict[str, list[dict[str, str]]] = {item: [] for item in PAPER_ITEMS}
+    for r in results:
+        for item in r.covers:
+            cov.setdefault(item, []).append({"stage": r.name, "status": r.status})
+    return cov
+
+
+# -- provenance ------------------------------------------------------------------------------------
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(["git", *args], capture_output=True, text=True, cwd=Path(__file__).parent,
+                              timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+def _git_commit() -> str:
+    return _git("rev-parse", "--short", "HEAD") or "unknown"
+
+
+def workers_text(workers: Any) -> str:
+    """How the designs' populations are evaluated, in words.
+
+    Parameters
+    ----------
+    workers : None, int or map-like
+        The ``workers`` of the run.
+
+    Returns
+    -------
+    str
+    """
+    if workers is None or workers == 1:
+        return "in-process"
+    if isinstance(workers, int):
+        return f"{os.cpu_count() if workers == -1 else workers} processes"
+    addr = getattr(getattr(workers, "scheduler", None), "address", None)
+    return f"{type(workers).__name__}" + (f" at {addr}" if addr else "")
+
+
+def provenance(ctx: Context, results: Sequence[StageResult], wall_s: float) -> dict[str, Any]:
+    """Versions, commit, machine, parameters, budget, seeds and wall times of a run.
+
+    Parameters
+    ----------
+    ctx : Context
+        The run's context.
+    results : sequence of StageResult
+        The stages' results (for their wall times).
+    wall_s : float
+        Total wall time, s.
+
+    Returns
+    -------
+    dict
+        JSON-ready provenance.
+    """
+    import numpy
+    import scipy
+
+    commit = _git_commit()
+    dirty = bool(_git("status", "--porcelain", "--untracked-files=no")) if commit != "unknown" else False
+    workers_s = workers_text(ctx.workers)
+    return {
+        "package": "rollerbattery", "version": version("rollerbattery"),
+        "git_commit": commit, "git_dirty": dirty,
+        "python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
+        "platform": platform.platform(), "cpu_count": os.cpu_count(),
+        "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S"),
+        "command": " ".join(Path(sys.argv[0]).name.split() + sys.argv[1:]) if sys.argv else "",
+        "budget": asdict(ctx.budget), "budget_text": ctx.budget.describe(), "seeds": {"design_linear": ctx.budget.seed},
+        "workers": workers_s,
+        "params_file": None if ctx.params_path is None else str(ctx.params_path),
+        "parameters_toml": ctx.params.to_toml(),
+        "stage_wall_s": {r.name: r.wall_s for r in results if r.status != "pending"},
+        "wall_s": wall_s,
+    }
+
+
+# -- the runner ------------------------------------------------------------------------------------
+class _Progress:
+    """rich progress display: one bar per stage (stderr), or nothing."""
+
+    def __init__(self, stages: Sequence[Stage], enabled: bool) -> None:
+        self.bar = None
+        self.tasks: dict[str, Any] = {}
+        if not enabled:
+            return
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.bar = Progress(TextColumn("{task.description:<22}"), BarColumn(), MofNCompleteColumn(),
+                            TimeElapsedColumn(), TextColumn("{task.fields[state]}"),
+                            console=Console(file=sys.stderr))
+        for s in stages:
+            self.tasks[s.name] = self.bar.add_task(s.name, total=1, start=False,
+                                                   state="pending: " + s.pending[:60] if s.run is None else "")
+        self.bar.start()
+
+    def start(self, name: str) -> None:
+        if self.bar is not None:
+            self.bar.start_task(self.tasks[name])
+            self.bar.update(self.tasks[name], state="running")
+
+    def update(self, name: str, done: float, total: float | None) -> None:
+        if self.bar is not None:
+            kw = {"completed": done}
+            if total is not None:
+                kw["total"] = total
+            self.bar.update(self.tasks[name], **kw)
+
+    def finish(self, r: StageResult) -> None:
+        if self.bar is None:
+            return
+        t = self.tasks[r.name]
+        state = {"ok": f"[green]ok[/] {r.wall_s:.1f} s", "failed": "[red]FAILED[/]",
+                 "skipped": "[yellow]skipped[/]"}.get(r.status, "pending")
+        task = self.bar.tasks[[x.id for x in self.bar.tasks].index(t)]
+        self.bar.update(t, completed=task.total if r.status == "ok" else task.completed, state=state)
+        self.bar.stop_task(t)
+
+    def stop(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def run_stages(ctx: Context, stages: Sequence[Stage] | None = None, progress: bool = False) -> list[StageResult]:
+    """Run ``stages`` (default :data:`STAGES`) in order; pending, skipped and failed stages are recorded.
+
+    Parameters
+    ----------
+    ctx : Context
+        The run's context; ``ctx.results`` is filled.
+    stages : sequence of Stage, optional
+        What to run (default :data:`STAGES`).
+    progress : bool
+        Show the rich progress display on stderr.
+
+    Returns
+    -------
+    list of StageResult
+        One per stage, in order.
+    """
+    stages = list(STAGES if stages is None else stages)
+    names = [s.name for s in stages]
+    if len(set(names)) != len(names):
+        raise ValueError(f"duplicate stage names in {names}")
+    bar = _Progress(stages, progress)
+    out: list[StageResult] = []
+    try:
+        for s in stages:
+            meta = {"name": s.name, "title": s.title, "covers": tuple(s.covers)}
+            if s.run is None:
+                r = StageResult(status="pending", message=s.pending, **meta)
+            elif any(ctx.results.get(q) is None or ctx.results[q].status != "ok" for q in s.requires):
+                missing = [q for q in s.requires if ctx.results.get(q) is None or ctx.results[q].status != "ok"]
+                r = StageResult(status="skipped", message=f"requires {', '.join(missing)}, which did not run", **meta)
+            else:
+                bar.start(s.name)
+                ctx.progress = lambda done, total=None, _n=s.name: bar.update(_n, done, total)
+                t0 = time.perf_counter()
+                try:
+                    r = s.function()(ctx)
+                    if not isinstance(r, StageResult):
+                        raise TypeError(f"stage {s.name!r} returned {type(r).__name__}, not StageResult")
+                    r = replace(r, status="ok", message=r.message, **meta)
+                except Exception:  # a failed stage is reported; the others still run
+                    r = StageResult(status="failed", message=traceback.format_exc(), **meta)
+                r.wall_s = time.perf_counter() - t0
+            ctx.results[s.name] = r
+            out.append(r)
+            bar.finish(r)
+    finally:
+        bar.stop()
+    return out
+
+
+def run_reproduction(out: str | Path, budget: Budget | str = "quick", params: str | Path | None = None,
+                     workers: Any = None, stages: Sequence[Stage] | None = None,
+                     progress: bool = False) -> dict[str, Any]:
+    """Run the reproduction and write the report, ``results.json``, ``summary.md``, figures and data.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output directory (created).
+    budget : Budget or {"quick", "full"}
+        Cost knobs (see :data:`BUDGETS`).
+    params : str or Path, optional
+        TOML file laid over the default parameters.
+    workers : None, int or map-like, optional
+        Parallel evaluation of the designs' populations (an int N > 1: N processes; a
+        ``dask.distributed.Client``: the cluster).
+    stages : sequence of Stage, optional
+        Stages to run (default :data:`STAGES`).
+    progress : bool
+        Show a progress bar per stage on stderr.
+
+    Returns
+    -------
+    dict
+        The content of ``results.json``.
+    """
+    from .report_html import write_html
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(budget, str):
+        if budget not in BUDGETS:
+            raise ValueError(f"budget {budget!r}: allowed {', '.join(BUDGETS)}")
+        budget = BUDGETS[budget]
+    p = _params.load(params)
+    ctx = Context(out=out, params=p, params_path=None if params is None else Path(params), budget=budget,
+                  workers=workers)
+    t0 = time.perf_counter()
+    results = run_stages(ctx, stages, progress=progress)
+    wall = time.perf_counter() - t0
+    prov = provenance(ctx, results, wall)
+    doc = {"provenance": prov, "coverage": coverage(results), "stages": {r.name: r.to_dict() for r in results}}
+    (out / "results.json").write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    (out / "summary.md").write_text(summary_markdown(results, prov), encoding="utf-8")
+    write_html(out / "index.html", results, prov, doc["coverage"])
+    return doc
+
+
+# -- markdown summary ------------------------------------------------------------------------------
+def fmt(v: float | None, digits: int = 4) -> str:
+    """A number with ``digits`` significant digits, or an em dash for ``None``.
+
+    Parameters
+    ----------
+    v : float or None
+        The number.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+    """
+    if v is None:
+        return "\u2014"
+    return f"{v:.{digits}g}"
+
+
+def fmt_diff(r: Row) -> str:
+    """The row's difference as shown: absolute (with unit) for ``tol_kind="abs"``, else relative in %.
+
+    Parameters
+    ----------
+    r : Row
+        The row.
+
+    Returns
+    -------
+    str
+    """
+    if r.tol_kind == "abs":
+        return "\u2014" if r.abs_diff is None else f"{r.abs_diff:+.2g} {_diff_unit(r.unit)}".strip()
+    return "\u2014" if r.rel_diff is None else f"{100 * r.rel_diff:+.2f} %"
+
+
+def _diff_unit(unit: str) -> str:
+    """Unit of a difference of values in ``unit`` (percentage points for percentages)."""
+    return "pp" if unit == "%" else unit
+
+
+def fmt_tol(r: Row) -> str:
+    """The row's tolerance as shown (``"\u2014"`` when none).
+
+    Parameters
+    ----------
+    r : Row
+        The row.
+
+    Returns
+    -------
+    str
+    """
+    if r.tolerance is None:
+        return "\u2014"
+    if r.tol_kind == "abs":
+        return f"\u00b1{r.tolerance:g} {_diff_unit(r.unit)}".strip()
+    if r.tol_kind == "max_rel":
+        return f"\u2264 {100 * r.tolerance:+g} %"
+    return f"\u00b1{100 * r.tolerance:g} %"
+
+
+def summary_markdown(results: Sequence[StageResult], prov: dict[str, Any]) -> str:
+    """The stages' tables as markdown (``summary.md``).
+
+    Parameters
+    ----------
+    results : sequence of StageResult
+        The stages' results.
+    prov : dict
+        Provenance (see :func:`provenance`).
+
+    Returns
+    -------
+    str
+    """
+    lines = ["# rollerbattery: the paper's results beside ours", "",
+             f"package {prov['version']}, commit {prov['git_commit']}, {prov['budget_text']}; "
+             f"total {prov['wall_s']:.1f} s. The full report is index.html.", ""]
+    for r in results:
+        lines += [f"## {r.title} ({r.name}: {r.status}{'' if r.status == 'pending' else f', {r.wall_s:.1f} s'})", ""]
+        if r.status != "ok":
+            lines += [r.message.strip().splitlines()[-1] if r.message.strip() else "", ""]
+            continue
+        lines += [*r.notes, ""] if r.notes else []
+        for t in r.tables:
+            cols = ["quantity", "paper", "ours", "difference", "tolerance", *t.extra_columns]
+            lines += [f"### {t.title}", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+            for row in t.rows:
+                flag = " **!**" if row.within is False else ""
+                cells = [row.quantity, fmt(row.paper), fmt(row.ours), fmt_diff(row) + flag, fmt_tol(row),
+                         *(str(row.extra.get(c, "")) for c in t.extra_columns)]
+                lines.append("| " + " | ".join(cells) + " |")
+            lines += ["", t.note, ""] if t.note else [""]
+        for f in r.figures:
+            lines.append(f"- {f.path}: {f.caption}")
+        lines.append("")
+    lines += ["(**!**: beyond the tolerance of the issues)", ""]
+    return "\n".join(lines)
+
+
+# -- the modal comparison (also used by ``rollerbattery modal``) -----------------------------------
 def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compare: bool | None = None):
     """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows, table name).
 
-    The paper's table is compared when ``compare`` is true (default: only for the default parameters).
+    Parameters
+    ----------
+    absorbers : str
+        ``none``, a preset name or a design TOML file.
+    n_modes : int
+        Number of modes.
+    params : Path, optional
+        TOML file laid over the default parameters.
+    compare : bool, optional
+        Compare with the paper's table (default: only for the default parameters).
+
+    Returns
+    -------
+    tuple
+        ``(ModalResult, System, rows, table name or None)``; each row has ``index``, ``f``, ``zeta`` and,
+        when compared, ``f_paper``, ``zeta_paper``, ``f_rel_diff``, ``zeta_diff_pp``.
     """
     from .linear.modal import modal_analysis
     from .model.system import System
@@ -44,40 +799,6 @@ def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compa
     return result, system, rows, (paper["table"] if paper else None)
 
 
-def _git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, timeout=5).stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def modal_section(out: Path, params: Path | None = None) -> dict:
-    """Run the three modal analyses, write their files into ``out`` and return the numbers."""
-    lines = ["# rollerbattery: modal analysis beside the paper", "",
-             f"package {version('rollerbattery')}, commit {_git_commit()}, python {platform.python_version()}", ""]
-    if params is not None:
-        lines += [f"parameters: {params} laid over the defaults", ""]
-    summary: dict = {"modal": {}}
-    for absorbers, n in (("none", 9), ("paper-linear-skew", 16), ("paper-linear-nonsym", 16)):
-        t0 = time.perf_counter()
-        result, system, rows, table = modal_report(absorbers, n, params, compare=True)
-        result.to_netcdf(out / f"modal_{absorbers}.nc")
-        if absorbers == "none":
-            for m in (1, 2, 8):
-                result.plot(modes=(m,), system=system, path=out / f"fig{4 + (m if m < 8 else 3)}_mode{m}.png")
-        lines += [f"## {table}: absorbers {absorbers}", "",
-                  "| mode | f paper | f ours | diff | zeta % paper | zeta % ours | diff pp | dominant |",
-                  "|---|---|---|---|---|---|---|---|"]
-        dom = result.dominant()
-        for k, r in enumerate(rows):
-            flag_f = " **!**" if abs(r["f_rel_diff"]) > F_TOL[absorbers] else ""
-            flag_z = " **!**" if abs(r["zeta_diff_pp"]) > ZETA_TOL_PP else ""
-            lines.append(f"| {k + 1} | {r['f_paper']:.3f} | {r['f']:.4f} | {100 * r['f_rel_diff']:+.2f} %{flag_f} | "
-                         f"{100 * r['zeta_paper']:.2f} | {100 * r['zeta']:.2f} | {r['zeta_diff_pp']:+.2f}{flag_z} | {dom[k]} |")
-        lines += ["", f"(**!**: beyond the tolerance, {100 * F_TOL[absorbers]:.0f} % in f, {ZETA_TOL_PP} pp in zeta;"
-                  f" computed in {time.perf_counter() - t0:.2f} s)", ""]
-        summary["modal"][absorbers] = {"table": MODAL_TABLES[absorbers], "modes": rows}
-    lines += ["Figures: fig5_mode1.png, fig6_mode2.png, fig7_mode8.png (paper Figs. 5-7).", ""]
-    (out / "summary.md").write_text("\n".join(lines))
-    return summary
+__all__ = ["BUDGETS", "F_TOL", "PAPER_ITEMS", "STAGES", "STATUSES", "TOL_KINDS", "ZETA_TOL_PP", "Budget",
+           "Context", "Figure", "MODAL_TABLES", "Row", "Stage", "StageResult", "Table", "coverage", "modal_report",
+           "provenance", "run_reproduction", "run_stages", "summary_markdown"]
