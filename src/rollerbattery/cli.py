@@ -135,6 +135,178 @@ def reproduce(
         _fail(f"stages failed: {', '.join(failed)} (tracebacks in {out}/index.html and results.json)", code=1)
 
 
+# -- issue 3: frequency-response curves and linear absorber design -----------------------------------
+_LOADS = ("skew", "nonsym")
+_OBJECTIVES = ("area", "peak", "h2")
+
+
+@app.command()
+def frc(
+    load: Annotated[str, typer.Option("--load", help="roller-force distribution: skew | nonsym")],
+    absorbers: Annotated[Optional[str], typer.Option(
+        "--absorbers", help="none | paper-linear-skew | paper-linear-nonsym | paper-nonlinear | FILE.toml "
+                            "(default: the paper's Table 3 design for --load)")] = None,
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", help="netCDF file for the controlled FRCs (the uncontrolled go to <stem>_uncontrolled.nc)")] = None,
+    plot: Annotated[Optional[Path], typer.Option(
+        "--plot", help="directory for controlled-vs-uncontrolled figures (paper Figs. 10-13)")] = None,
+    n_freqs: Annotated[int, typer.Option("--n-freqs", help="frequency grid points on [0.02, 0.40]")] = 1001,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+    params: ParamsOpt = None,
+) -> None:
+    """Acceleration FRCs of the 15 points under harmonic roller forces, controlled vs uncontrolled."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    if load not in _LOADS:
+        _fail(f"--load {load!r}: allowed values are {', '.join(_LOADS)}")
+    if not 3 <= n_freqs <= 200_000:
+        _fail(f"--n-freqs {n_freqs}: allowed range 3..200000")
+    from .design.console import FIGURE_POINTS, print_frc_summary
+    from .design.objectives import frc_objective
+    from .linear.frc import battery_frcs
+
+    spec = absorbers if absorbers is not None else f"paper-linear-{load}"
+    p = _load(params, None)
+    try:
+        ctrl, unc = battery_frcs(p, spec, load, np.linspace(0.02, 0.40, n_freqs))
+    except _params.ParameterError as exc:
+        _fail(str(exc))
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        ctrl.to_netcdf(out)
+        unc.to_netcdf(out.with_name(f"{out.stem}_uncontrolled{out.suffix or '.nc'}"))
+    figures = []
+    if plot is not None:
+        from .plotting_frc import plot_frc
+
+        plot.mkdir(parents=True, exist_ok=True)
+        for fig, pts in FIGURE_POINTS[load].items():
+            path = plot / f"{fig}_{load}_{'_'.join(pts)}.png"
+            plot_frc(ctrl, points=pts, reference=unc, path=path, ncols=1)
+            figures.append(str(path))
+        path = plot / f"frc_{load}_all_points.png"
+        plot_frc(ctrl, reference=unc, path=path)
+        figures.append(str(path))
+    peaks = {k: {n: {"f": f, "amplitude": a} for n, (f, a) in r.peaks("acceleration").items()}
+             for k, r in (("c", ctrl), ("u", unc))}
+    summary = {"load": load, "absorbers": spec, "n_freqs": n_freqs,
+               "objective": {k: frc_objective(ctrl, k) for k in _OBJECTIVES},
+               "objective_uncontrolled": {k: frc_objective(unc, k) for k in _OBJECTIVES},
+               "peaks": peaks["c"], "peaks_uncontrolled": peaks["u"], "figures": figures,
+               "out": None if out is None else str(out), "wall_s": time.perf_counter() - t0}
+    if as_json:
+        typer.echo(json.dumps(summary, indent=1))
+    else:
+        print_frc_summary(summary)
+
+
+@app.command("design-linear")
+def design_linear(
+    load: Annotated[Optional[str], typer.Option("--load", help="battery load case: skew | nonsym")] = None,
+    structure: Annotated[Optional[Path], typer.Option(
+        "--structure", help="linear structure TOML file (see examples/tmd_one_dof.toml) instead of the battery")] = None,
+    objective: Annotated[Optional[str], typer.Option(
+        "--objective", help="area (paper Eq. 8) | peak | h2 (default: area, or the structure file's)")] = None,
+    generations: Annotated[int, typer.Option("--generations", help="DE generations")] = 350,
+    popsize: Annotated[int, typer.Option("--popsize", help="DE population size (total members, >= 5)")] = 25,
+    mutation: Annotated[float, typer.Option("--mutation", help="DE differential weight, (0, 2]")] = 0.9,
+    recombination: Annotated[float, typer.Option("--recombination", help="DE crossover rate, [0, 1]")] = 0.9,
+    seed: Annotated[int, typer.Option("--seed", help="random seed (same seed, same design)")] = 1,
+    workers: Annotated[Optional[int], typer.Option("--workers", help="local worker processes (>= 1)")] = None,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="dask.distributed scheduler address, e.g. tcp://HOST:8786")] = None,
+    checkpoint: Annotated[Optional[Path], typer.Option(
+        "--checkpoint", help="checkpoint file (.npz or .json), rewritten every generation")] = None,
+    resume: Annotated[Optional[Path], typer.Option(
+        "--resume", help="continue a run from its checkpoint (and keep checkpointing into it)")] = None,
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", help="design TOML file (accepted by --absorbers FILE.toml)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the result as JSON (tables go to stderr)")] = False,
+    progress: Annotated[Optional[bool], typer.Option(
+        "--progress/--no-progress", help="progress bar on stderr (default: when stderr is a terminal)")] = None,
+    params: ParamsOpt = None,
+) -> None:
+    """Tune the linear absorbers by Differential Evolution (paper Table 3), for the battery or any structure."""
+    if (load is None) == (structure is None):
+        _fail("give exactly one of --load (skew | nonsym) and --structure FILE.toml")
+    if load is not None and load not in _LOADS:
+        _fail(f"--load {load!r}: allowed values are {', '.join(_LOADS)}")
+    if objective is not None and objective not in _OBJECTIVES:
+        _fail(f"--objective {objective!r}: allowed values are {', '.join(_OBJECTIVES)}")
+    if generations < 0:
+        _fail(f"--generations {generations}: must be >= 0")
+    if popsize < 5:
+        _fail(f"--popsize {popsize}: must be >= 5")
+    if not 0 < mutation <= 2:
+        _fail(f"--mutation {mutation}: allowed range (0, 2]")
+    if not 0 <= recombination <= 1:
+        _fail(f"--recombination {recombination}: allowed range [0, 1]")
+    if workers is not None and scheduler is not None:
+        _fail("give at most one of --workers N and --scheduler ADDR")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: must be >= 1")
+    for opt, path in (("--checkpoint", checkpoint), ("--resume", resume)):
+        if path is not None and path.suffix.lower() not in (".npz", ".json"):
+            _fail(f"{opt} {path}: the file must end in .npz or .json")
+    if resume is not None and not resume.is_file():
+        _fail(f"--resume {resume}: no such checkpoint file")
+    if structure is not None and params is not None:
+        _fail("--params applies to the battery (--load), not to --structure")
+    if structure is not None and not structure.is_file():
+        _fail(f"--structure {structure}: no such file")
+
+    from .design import linear as _lin
+    from .design.console import print_design
+
+    show = sys.stderr.isatty() if progress is None else progress
+    client = None
+    pool = workers
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            _fail("--scheduler needs dask.distributed (pip install 'rollerbattery[dask]')")
+        try:
+            client = Client(scheduler, timeout=15)
+        except Exception as exc:  # noqa: BLE001 - any connection failure
+            _fail(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})")
+        pool = client
+    settings = dict(popsize=popsize, mutation=mutation, recombination=recombination, generations=generations,
+                    seed=seed, workers=pool, checkpoint=checkpoint, resume=resume, progress=show)
+    try:
+        if load is not None:
+            p = _load(params, None)
+            result = _lin.design_battery(load, objective or "area", p, **settings)
+        else:
+            from .design.structure import load_structure
+
+            result = _lin.design_structure(load_structure(structure), objective, **settings)
+    except _params.ParameterError as exc:
+        _fail(str(exc))
+    except ValueError as exc:  # incompatible checkpoint, refused settings
+        _fail(str(exc))
+    finally:
+        if client is not None:
+            client.close()
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(result.to_toml(), encoding="utf-8")
+    modes = None
+    if load is not None:
+        from .linear.modal import modal_analysis
+        from .model.system import System
+        from .parameters import Absorber
+
+        table = {n: Absorber(mass=a["mass"], f=a["f"], zeta=a["zeta"]) for n, a in result.absorbers.items()}
+        modes = modal_analysis(System(p.with_absorbers(table)).linearize(), 16)
+    print_design(result, _lin.paper_table3(load) if load else None, modes, file=sys.stderr if as_json else None)
+    if as_json:
+        typer.echo(json.dumps(result.to_json_dict(), indent=1))
+    elif out is not None:
+        typer.echo(f"wrote {out}")
+
+
 def main() -> None:
     """Console entry point."""
     try:

@@ -122,6 +122,19 @@ def output_matrix(linear: LinearSystem, outputs: Sequence[str] | None = None
 
     A point name (key of ``linear.point_jacobians``) gives its (e1, e2) displacement; a DOF name
     gives that coordinate as component e1 and a zero component e2.
+
+    Parameters
+    ----------
+    linear : LinearSystem
+        The linearization (point Jacobians and DOF names).
+    outputs : sequence of str or str, optional
+        Point and/or DOF names (default the fifteen points :data:`~rollerbattery.model.system.POINTS`).
+
+    Returns
+    -------
+    tuple
+        ``(names, J, components)``: the output names, J of shape (n_outputs, 2, n), and the number
+        of meaningful components per output (2 for points, 1 for DOFs).
     """
     if outputs is None:
         names = tuple(POINTS)
@@ -156,7 +169,17 @@ def _check_freqs(freqs) -> np.ndarray:
 
 # -- solvers ---------------------------------------------------------------------------------------
 def state_matrix(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """First-order system matrix A, shape (2n, 2n), of y' = A y + ..., y = [q, q']."""
+    """First-order system matrix A, shape (2n, 2n), of y' = A y + ..., y = [q, q'].
+
+    Parameters
+    ----------
+    M, C, K : ndarray, shape (n, n)
+        Mass, damping and stiffness matrices.
+
+    Returns
+    -------
+    ndarray, shape (2n, 2n)
+    """
     n = M.shape[0]
     Minv = np.linalg.inv(M)
     A = np.zeros((2 * n, 2 * n))
@@ -292,7 +315,17 @@ class FRCResult:
         return np.array([self.outputs.index(p) for p in points], dtype=int)
 
     def complex_response(self, quantity: str = "displacement") -> np.ndarray:
-        """(i omega)^p X for p = 0, 1, 2 (displacement, velocity, acceleration); shape of ``response``."""
+        """(i omega)^p X for p = 0, 1, 2 (displacement, velocity, acceleration); shape of ``response``.
+
+        Parameters
+        ----------
+        quantity : {"displacement", "velocity", "acceleration"}
+            The response quantity.
+
+        Returns
+        -------
+        ndarray, shape (n_outputs, 2, n_freqs), complex
+        """
         p = _check_quantity(quantity)
         return self.response * (1j * self.omega) ** p
 
@@ -315,7 +348,18 @@ class FRCResult:
         return np.sqrt((X.real**2 + X.imag**2).sum(axis=1)) * self.omega[None, :] ** p
 
     def peaks(self, quantity: str = "acceleration") -> dict[str, tuple[float, float]]:
-        """Per output, the frequency and value of the largest amplitude on the grid."""
+        """Per output, the frequency and value of the largest amplitude on the grid.
+
+        Parameters
+        ----------
+        quantity : {"acceleration", "velocity", "displacement"}
+            The response quantity.
+
+        Returns
+        -------
+        dict of str to (float, float)
+            Output name to (frequency, amplitude).
+        """
         amp = self.amplitude(quantity)
         k = np.argmax(amp, axis=1)
         return {n: (float(self.freqs[k[i]]), float(amp[i, k[i]])) for i, n in enumerate(self.outputs)}
@@ -364,7 +408,17 @@ class FRCResult:
 
     @classmethod
     def from_dataset(cls, ds) -> "FRCResult":
-        """Inverse of :meth:`to_dataset`."""
+        """Inverse of :meth:`to_dataset`.
+
+        Parameters
+        ----------
+        ds : xarray.Dataset
+            A dataset written by :meth:`to_dataset`.
+
+        Returns
+        -------
+        FRCResult
+        """
         resp = np.asarray(ds["displacement_real"].values) + 1j * np.asarray(ds["displacement_imag"].values)
         return cls(freqs=np.asarray(ds["frequency"].values, dtype=float), response=resp,
                    outputs=tuple(str(p) for p in ds["point"].values),
@@ -373,7 +427,13 @@ class FRCResult:
                    method=str(ds.attrs.get("method", "modal")))
 
     def to_netcdf(self, path) -> None:
-        """Write :meth:`to_dataset` to a netCDF file (read back with :func:`read_netcdf`)."""
+        """Write :meth:`to_dataset` to a netCDF file (read back with :func:`read_netcdf`).
+
+        Parameters
+        ----------
+        path : str or Path
+            The netCDF file written.
+        """
         self.to_dataset().to_netcdf(path)
 
     def plot(self, points: Sequence[str] | None = None, reference: "FRCResult | None" = None, path=None,
@@ -381,6 +441,21 @@ class FRCResult:
         """Amplitude vs frequency (log y) per point, optionally beside an uncontrolled reference.
 
         As the paper's Figs. 10-13: this result in black, ``reference`` in red.
+
+        Parameters
+        ----------
+        points : sequence of str, optional
+            Outputs to draw (default all).
+        reference : FRCResult, optional
+            Drawn in red beside this result (the uncontrolled system).
+        path : str or Path, optional
+            Where to save the figure (PNG/SVG by suffix).
+        quantity : {"acceleration", "velocity", "displacement"}
+            The response quantity.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
         """
         from ..plotting_frc import plot_frc
 
@@ -388,8 +463,50 @@ class FRCResult:
 
 
 def read_netcdf(path) -> FRCResult:
-    """Read an :class:`FRCResult` written by :meth:`FRCResult.to_netcdf`."""
+    """Read an :class:`FRCResult` written by :meth:`FRCResult.to_netcdf`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The netCDF file.
+
+    Returns
+    -------
+    FRCResult
+    """
     import xarray as xr
 
     with xr.open_dataset(path) as ds:
         return FRCResult.from_dataset(ds.load())
+
+
+def battery_frcs(params, absorbers, load: str | Sequence[float] | np.ndarray = "skew", freqs=None,
+                 F: float = DEFAULT_FORCE) -> tuple[FRCResult, FRCResult]:
+    """FRCs of the battery with and without absorbers under the same roller forces (Figs. 10-13).
+
+    Parameters
+    ----------
+    params : Parameters
+        Model parameters (its absorber table is replaced by ``absorbers``).
+    absorbers : str, dict or None
+        Absorbers of the controlled system: a preset name, a design TOML file, a table
+        {site: Absorber}, or ``None``/``"none"``.
+    load : {"skew", "nonsym"} or array_like, shape (8,)
+        Roller-force distribution (see :func:`roller_amplitudes`).
+    freqs : array_like, shape (n_freqs,), optional
+        Frequencies, cycles per unit time (default :func:`default_freqs`).
+    F : float
+        Force scale of a named load.
+
+    Returns
+    -------
+    (FRCResult, FRCResult)
+        Controlled and uncontrolled responses at the fifteen points.
+    """
+    from ..model.system import System
+
+    results = []
+    for table in (absorbers, None):
+        lin = System(params.with_absorbers(table)).linearize()
+        results.append(frequency_response(lin, roller_load(lin, load, F), freqs))
+    return results[0], results[1]
