@@ -238,6 +238,15 @@ class Parameters(_Section):
         """Return a copy with the absorber table replaced (``None`` or ``"none"``: no absorbers).
 
         A string names a preset (:data:`PRESET_NAMES`) or a TOML file holding ``[absorbers.*]`` tables.
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber, str or None
+            The new absorber table, a preset name or a design TOML file; ``None`` or ``"none"``: no absorbers.
+
+        Returns
+        -------
+        Parameters
         """
         if absorbers is None or (isinstance(absorbers, str) and absorbers == "none"):
             table: dict[str, Absorber] = {}
@@ -248,7 +257,17 @@ class Parameters(_Section):
         return self.model_copy(update={"absorbers": table})
 
     def replace(self, **sections: Any) -> "Parameters":
-        """Return a validated copy with some fields replaced, e.g. ``replace(cable={"tension": 0.01})``."""
+        """Return a validated copy with some fields replaced, e.g. ``replace(cable={"tension": 0.01})``.
+
+        Parameters
+        ----------
+        **sections : dict
+            Section name to a (partial) dict of its fields, laid over this parameter set.
+
+        Returns
+        -------
+        Parameters
+        """
         return from_dict(_deep_merge(self.to_dict(), sections))
 
     def to_dict(self) -> dict[str, Any]:
@@ -349,6 +368,24 @@ def from_dict(data: dict[str, Any], *, source: str | None = None, overlay: bool 
     Absorber tables named in ``data`` are laid over the default absorber of that site (so a
     design file may give only ``f`` and ``zeta``); a site given as an empty table keeps the defaults.
     An empty ``absorbers`` table means no absorbers (as written by ``to_toml`` for that case).
+
+    Parameters
+    ----------
+    data : dict
+        Nested dict of sections (as read from TOML).
+    source : str, optional
+        Where ``data`` came from (a file name), for the error messages.
+    overlay : bool
+        Lay ``data`` over the defaults (``False``: ``data`` must be complete).
+
+    Returns
+    -------
+    Parameters
+
+    Raises
+    ------
+    ParameterError
+        A refused value, naming the field, the value and the allowed range.
     """
     if overlay:
         merged = _deep_merge(Parameters().to_dict(), data)
@@ -365,7 +402,17 @@ def from_dict(data: dict[str, Any], *, source: str | None = None, overlay: bool 
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file into a dict; a malformed file raises ParameterError with its name and line."""
+    """Read a TOML file into a dict; a malformed file raises ParameterError with its name and line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    dict
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -378,14 +425,32 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 
 def load(path: str | Path | None = None) -> Parameters:
-    """Load parameters from a full or partial TOML file laid over the defaults (``None``: defaults)."""
+    """Load parameters from a full or partial TOML file laid over the defaults (``None``: defaults).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The TOML file; ``None`` gives the defaults.
+
+    Returns
+    -------
+    Parameters
+    """
     if path is None:
         return Parameters()
     return from_dict(read_toml(path), source=str(path))
 
 
 def save(params: Parameters, path: str | Path) -> None:
-    """Write ``params`` as TOML."""
+    """Write ``params`` as TOML.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+    path : str or Path
+        The TOML file written.
+    """
     Path(path).write_text(params.to_toml(), encoding="utf-8")
 
 
@@ -398,7 +463,17 @@ def _absorbers_from_tables(tables: dict[str, Any], source: str) -> dict[str, Abs
 
 
 def preset(name: str) -> dict[str, Absorber]:
-    """The paper's absorber designs: ``paper-linear-skew``, ``paper-linear-nonsym`` (Table 3), ``paper-nonlinear`` (Table 6)."""
+    """The paper's absorber designs: ``paper-linear-skew``, ``paper-linear-nonsym`` (Table 3), ``paper-nonlinear`` (Table 6).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`PRESET_NAMES`.
+
+    Returns
+    -------
+    dict of str to Absorber
+    """
     if name not in PRESET_NAMES:
         raise ParameterError(f"unknown absorber preset {name!r}; allowed: none, {', '.join(PRESET_NAMES)} or a TOML file")
     data = tomllib.loads(resources.files("rollerbattery.data").joinpath("presets.toml").read_text(encoding="utf-8"))
@@ -406,7 +481,17 @@ def preset(name: str) -> dict[str, Absorber]:
 
 
 def load_absorbers(spec: str | Path) -> dict[str, Absorber]:
-    """Absorbers from a preset name or from a TOML file with ``[absorbers.<site>]`` tables."""
+    """Absorbers from a preset name or from a TOML file with ``[absorbers.<site>]`` tables.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A preset name (:data:`PRESET_NAMES`) or a TOML file.
+
+    Returns
+    -------
+    dict of str to Absorber
+    """
     spec_s = str(spec)
     if spec_s in PRESET_NAMES:
         return preset(spec_s)
@@ -417,6 +502,17 @@ def load_absorbers(spec: str | Path) -> dict[str, Absorber]:
 
 
 def absorbers_to_toml(absorbers: dict[str, Absorber]) -> str:
-    """A design file that ``load_absorbers`` (and ``--absorbers FILE.toml``) reads back."""
+    """A design file that ``load_absorbers`` (and ``--absorbers FILE.toml``) reads back.
+
+    Parameters
+    ----------
+    absorbers : dict of str to Absorber
+        The absorber table.
+
+    Returns
+    -------
+    str
+        TOML text with ``[absorbers.<site>]`` tables.
+    """
     return tomli_w.dumps({"absorbers": {n: a.model_dump() for n, a in absorbers.items()}})
 

@@ -28,7 +28,18 @@ def tables() -> dict[str, Any]:
 
 
 def modal_table(absorbers: str) -> dict[str, np.ndarray] | None:
-    """Paper modes for an absorber configuration: ``f``, ``zeta`` (fraction), ``M``, ``K``; None if the paper has none."""
+    """Paper modes for an absorber configuration: ``f``, ``zeta`` (fraction), ``M``, ``K``; None if the paper has none.
+
+    Parameters
+    ----------
+    absorbers : str
+        ``"none"``, ``"paper-linear-skew"`` or ``"paper-linear-nonsym"`` (keys of :data:`MODAL_TABLES`).
+
+    Returns
+    -------
+    dict or None
+        ``table`` (its key in the JSON) and the arrays ``f``, ``zeta``, ``M``, ``K``.
+    """
     key = MODAL_TABLES.get(absorbers)
     if key is None:
         return None

@@ -333,19 +333,49 @@ class Context:
     progress: Callable[[float, float | None], None] = lambda done, total=None: None
 
     def figure_path(self, name: str) -> Path:
-        """``out/figures/name`` (directory created)."""
+        """``out/figures/name`` (directory created).
+
+        Parameters
+        ----------
+        name : str
+            File name, e.g. ``"fig5_mode1.png"``.
+
+        Returns
+        -------
+        Path
+        """
         p = self.out / "figures"
         p.mkdir(parents=True, exist_ok=True)
         return p / name
 
     def data_path(self, name: str) -> Path:
-        """``out/data/name`` (directory created)."""
+        """``out/data/name`` (directory created).
+
+        Parameters
+        ----------
+        name : str
+            File name, e.g. ``"modal_none.nc"``.
+
+        Returns
+        -------
+        Path
+        """
         p = self.out / "data"
         p.mkdir(parents=True, exist_ok=True)
         return p / name
 
     def rel(self, path: Path) -> str:
-        """``path`` relative to ``out``, with forward slashes (for the report and results.json)."""
+        """``path`` relative to ``out``, with forward slashes (for the report and results.json).
+
+        Parameters
+        ----------
+        path : Path
+            A file inside ``out``.
+
+        Returns
+        -------
+        str
+        """
         return Path(path).resolve().relative_to(self.out.resolve()).as_posix()
 
 

@@ -43,7 +43,21 @@ def _trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def objective_from_amplitude(amp: np.ndarray, freqs: np.ndarray, kind: str = "area") -> float:
-    """Reduce amplitudes of shape (n_points, n_freqs) over the grid ``freqs`` (n_freqs,) to a scalar."""
+    """Reduce amplitudes of shape (n_points, n_freqs) over the grid ``freqs`` (n_freqs,) to a scalar.
+
+    Parameters
+    ----------
+    amp : ndarray, shape (n_points, n_freqs)
+        Amplitudes.
+    freqs : ndarray, shape (n_freqs,)
+        Frequency grid, cycles per unit time.
+    kind : {"area", "peak", "h2"}
+        Reduction (see :func:`frc_objective`).
+
+    Returns
+    -------
+    float
+    """
     _check_kind(kind)
     if kind == "area":
         return float(_trapezoid(amp, freqs).sum())
@@ -225,24 +239,64 @@ class LinearAbsorberProblem:
         return x[0::2], x[1::2]
 
     def absorbers_from_x(self, x) -> dict[str, Absorber]:
-        """Absorber table {name: Absorber(mass, f, zeta)} of a parameter vector (zeta as a fraction)."""
+        """Absorber table {name: Absorber(mass, f, zeta)} of a parameter vector (zeta as a fraction).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+
+        Returns
+        -------
+        dict of str to Absorber
+        """
         f, z = self._split(x)
         return self._installed(f, z)
 
     def x_from_absorbers(self, absorbers: dict[str, Absorber]) -> np.ndarray:
-        """Parameter vector [f_1, zeta_1, ...] of an absorber table (the masses are the problem's)."""
+        """Parameter vector [f_1, zeta_1, ...] of an absorber table (the masses are the problem's).
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber
+            Must hold every absorber of the problem.
+
+        Returns
+        -------
+        ndarray, shape (n_params,)
+        """
         missing = [a for a in self.absorbers if a not in absorbers]
         if missing:
             raise ValueError(f"absorbers {', '.join(missing)} missing from the table")
         return np.array([v for a in self.absorbers for v in (absorbers[a].f, absorbers[a].zeta)], dtype=float)
 
     def stiffness_damping(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """k_n = (2 pi f_n)^2 m_n and d_n = 4 pi zeta_n f_n m_n, shapes (n_absorbers,)."""
+        """k_n = (2 pi f_n)^2 m_n and d_n = 4 pi zeta_n f_n m_n, shapes (n_absorbers,).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+
+        Returns
+        -------
+        (ndarray, ndarray)
+        """
         f, z = self._split(x)
         return (2 * np.pi * f) ** 2 * self.masses, 4 * np.pi * z * f * self.masses
 
     def linear_system(self, x) -> LinearSystem:
-        """The controlled linearization for the tuning x (M, C(x), K(x))."""
+        """The controlled linearization for the tuning x (M, C(x), K(x)).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+
+        Returns
+        -------
+        LinearSystem
+        """
         k, d = self.stiffness_damping(x)
         K, C = self.K0.copy(), self.C0.copy()
         K[self._idx, self._idx] += k
@@ -251,12 +305,36 @@ class LinearAbsorberProblem:
         return LinearSystem(M=self.M.copy(), C=C, K=K, dofs=lin.dofs, B_h=lin.B_h, point_jacobians=lin.point_jacobians)
 
     def response(self, x, outputs: Sequence[str] | None = None, method: str = "modal") -> FRCResult:
-        """Full :class:`FRCResult` of the tuning x on the problem's grid (for plots and reports)."""
+        """Full :class:`FRCResult` of the tuning x on the problem's grid (for plots and reports).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+        outputs : sequence of str, optional
+            Points and/or DOFs (default the fifteen points).
+        method : {"modal", "direct"}
+            Solver (see :func:`~rollerbattery.linear.frc.frequency_response`).
+
+        Returns
+        -------
+        FRCResult
+        """
         return frequency_response(self.linear_system(x), self.load, self.freqs, outputs=outputs, method=method)
 
     # -- objective ---------------------------------------------------------------------------------
     def amplitudes(self, x) -> np.ndarray:
-        """Amplitudes omega^p |X| at the objective points, shape (n_points, n_freqs)."""
+        """Amplitudes omega^p |X| at the objective points, shape (n_points, n_freqs).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+
+        Returns
+        -------
+        ndarray, shape (n_points, n_freqs)
+        """
         k, d = self.stiffness_damping(x)
         n = self.n
         A = self._A0.copy()
@@ -270,7 +348,17 @@ class LinearAbsorberProblem:
         return np.sqrt(P[0::2] + P[1::2]) * self._wp
 
     def evaluate(self, x) -> float:
-        """Objective for the tuning x = [f_1, zeta_1, ...]; ``inf`` for f <= 0, zeta < 0 or non-finite results."""
+        """Objective for the tuning x = [f_1, zeta_1, ...]; ``inf`` for f <= 0, zeta < 0 or non-finite results.
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, f_2, zeta_2, ...] (f in cycles per unit time, zeta a fraction).
+
+        Returns
+        -------
+        float
+        """
         x = np.asarray(x, dtype=float)
         f, z = self._split(x)
         if not (np.all(np.isfinite(x)) and np.all(f > 0) and np.all(z >= 0)):
@@ -288,7 +376,17 @@ class LinearAbsorberProblem:
     __call__ = evaluate
 
     def evaluate_batch(self, X) -> np.ndarray:
-        """Objectives of the rows of X, shape (m, n_params) -> (m,)."""
+        """Objectives of the rows of X, shape (m, n_params) -> (m,).
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_params)
+            One tuning per row.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+        """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != self.n_params:
             raise ValueError(f"X must have shape (m, {self.n_params}); got {X.shape}")

@@ -103,11 +103,31 @@ class ModalResult:
         )
 
     def to_netcdf(self, path) -> None:
-        """Write :meth:`to_dataset` to a netCDF file."""
+        """Write :meth:`to_dataset` to a netCDF file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The netCDF file written.
+        """
         self.to_dataset().to_netcdf(path)
 
     def plot(self, modes=(1, 2, 8), system=None, path=None):
-        """Deformed battery, cable and beam with the coordinate-share bars (paper Figs. 5-7)."""
+        """Deformed battery, cable and beam with the coordinate-share bars (paper Figs. 5-7).
+
+        Parameters
+        ----------
+        modes : sequence of int
+            1-based mode numbers.
+        system : System
+            The model the modes belong to (reference positions and cable mesh).
+        path : str or Path, optional
+            Where to save the figure (PNG/SVG by suffix).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from ..plotting import plot_modes
 
         return plot_modes(self, modes=modes, system=system, path=path)
