@@ -56,7 +56,17 @@ def battery_bounds(absorbers: Sequence[str] = ABSORBER_NAMES) -> list[tuple[floa
 
 
 def param_names(absorbers: Sequence[str]) -> list[str]:
-    """Names ``f_<a>``, ``zeta_<a>`` of the parameter vector for absorbers ``absorbers``."""
+    """Names ``f_<a>``, ``zeta_<a>`` of the parameter vector for absorbers ``absorbers``.
+
+    Parameters
+    ----------
+    absorbers : sequence of str
+        Absorber names, in the order of the parameter vector.
+
+    Returns
+    -------
+    list of str
+    """
     return [f"{k}_{a}" for a in absorbers for k in ("f", "zeta")]
 
 
@@ -261,7 +271,17 @@ def design_structure(structure, kind: str | None = None, *, popsize: int = 25, m
 
 
 def paper_table3(load: str) -> dict[str, dict[str, float]]:
-    """The paper's Table 3 tuning for a load case: {name: {"f", "zeta"}} (zeta a fraction)."""
+    """The paper's Table 3 tuning for a load case: {name: {"f", "zeta"}} (zeta a fraction).
+
+    Parameters
+    ----------
+    load : {"skew", "nonsym"}
+        The load case.
+
+    Returns
+    -------
+    dict of str to dict
+    """
     return {n: {"f": a.f, "zeta": a.zeta} for n, a in preset(PAPER_PRESET[load]).items()}
 
 

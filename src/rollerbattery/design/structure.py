@@ -387,13 +387,33 @@ class StructureProblem:
         return X[:, 0::2], X[:, 1::2]
 
     def absorbers_from_x(self, x) -> dict[str, dict[str, float]]:
-        """Absorber table {name: {"mass", "f", "zeta"}} of a parameter vector x, shape (n_params,)."""
+        """Absorber table {name: {"mass", "f", "zeta"}} of a parameter vector x, shape (n_params,).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, ...] (zeta a fraction).
+
+        Returns
+        -------
+        dict of str to dict
+        """
         x = self._check_x(x)
         return {n: {"mass": float(m), "f": float(x[2 * k]), "zeta": float(x[2 * k + 1])}
                 for k, (n, m) in enumerate(zip(self.names, self.masses))}
 
     def x_from_absorbers(self, absorbers: dict[str, Any]) -> np.ndarray:
-        """Parameter vector of a table {name: {"f", "zeta", ...}} (dicts or objects with ``f``, ``zeta``)."""
+        """Parameter vector of a table {name: {"f", "zeta", ...}} (dicts or objects with ``f``, ``zeta``).
+
+        Parameters
+        ----------
+        absorbers : dict
+            Must hold every absorber of the problem.
+
+        Returns
+        -------
+        ndarray, shape (n_params,)
+        """
         missing = [n for n in self.names if n not in absorbers]
         if missing:
             raise ValueError(f"absorbers {', '.join(missing)} missing from the table")
@@ -410,7 +430,17 @@ class StructureProblem:
         return x
 
     def matrices(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Controlled (M, C(x), K(x)), each (N, N), N = n + n_absorbers."""
+        """Controlled (M, C(x), K(x)), each (N, N), N = n + n_absorbers.
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, ...] (zeta a fraction).
+
+        Returns
+        -------
+        (ndarray, ndarray, ndarray)
+        """
         x = self._check_x(x)
         k, d = self._kd(x[None, :])
         K = self.K0 + np.einsum("a,ai,aj->ij", k[0], self._E, self._E)
@@ -469,7 +499,17 @@ class StructureProblem:
         return out
 
     def amplitudes(self, X) -> np.ndarray:
-        """omega^p |X| at the response DOFs, shape (m, n_outputs, n_freqs), for tunings X (m, n_params)."""
+        """omega^p |X| at the response DOFs, shape (m, n_outputs, n_freqs), for tunings X (m, n_params).
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_params)
+            One tuning per row.
+
+        Returns
+        -------
+        ndarray, shape (m, n_outputs, n_freqs)
+        """
         R = self.complex_response(X)
         return np.abs(R) * self._wp
 
@@ -483,7 +523,17 @@ class StructureProblem:
         return refined_peak(amp).max(axis=-1)
 
     def evaluate_batch(self, X) -> np.ndarray:
-        """Objectives of the rows of X, shape (m, n_params) -> (m,); ``inf`` for f <= 0, zeta < 0 or failures."""
+        """Objectives of the rows of X, shape (m, n_params) -> (m,); ``inf`` for f <= 0, zeta < 0 or failures.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_params)
+            One tuning per row.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+        """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != self.n_params:
             raise ValueError(f"X must have shape (m, {self.n_params}); got {X.shape}")
@@ -505,7 +555,17 @@ class StructureProblem:
             return math.inf
 
     def evaluate(self, x) -> float:
-        """Objective of one tuning x, shape (n_params,)."""
+        """Objective of one tuning x, shape (n_params,).
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, ...] (zeta a fraction).
+
+        Returns
+        -------
+        float
+        """
         return float(self.evaluate_batch(self._check_x(x)[None, :])[0])
 
     __call__ = evaluate
@@ -528,7 +588,17 @@ class StructureProblem:
         return self._uncontrolled
 
     def response(self, x) -> FRCResult:
-        """Full :class:`~rollerbattery.linear.frc.FRCResult` of a tuning x (n_params,) at the response DOFs."""
+        """Full :class:`~rollerbattery.linear.frc.FRCResult` of a tuning x (n_params,) at the response DOFs.
+
+        Parameters
+        ----------
+        x : array_like, shape (n_params,)
+            Tuning [f_1, zeta_1, ...] (zeta a fraction).
+
+        Returns
+        -------
+        FRCResult
+        """
         R = self.complex_response(self._check_x(x)[None, :])[0]
         resp = np.zeros((len(self.outputs), 2, len(self.freqs)), dtype=complex)
         resp[:, 0] = R

@@ -1,0 +1,172 @@
+"""Every parameter of every public function and method of the package is documented (numpydoc).
+
+A function or method is public when its name (and that of its module and class) does not start with
+``_``; it is checked in the module that defines it. Its ``Parameters`` section must name every
+parameter of its signature except ``self``/``cls``; ``*args``/``**kwargs`` must be documented too (as
+``*args`` or ``args``). The explicit ``__init__`` of a (non-dataclass, non-pydantic) class is documented in
+the class docstring or in its own. The typer command functions of ``cli.py`` are exempt: their help is
+in their typer options (``rollerbattery <command> --help``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+import pkgutil
+import re
+
+import pytest
+
+import rollerbattery
+
+TEMPORARY_ALLOWLIST: tuple[str, ...] = (
+    # TEMPORARY. Being edited by another engineer right now (the model and the new transit package):
+    # not checked until that work lands; then fix their docstrings and delete these entries.
+    "rollerbattery.model",
+    "rollerbattery.model.beam",
+    "rollerbattery.model.cable",
+    "rollerbattery.model.derive",
+    "rollerbattery.model.elements",
+    "rollerbattery.model.geometry",
+    "rollerbattery.model.grip",
+    "rollerbattery.model.system",
+    "rollerbattery.model.transit_equations",
+    "rollerbattery.transit",
+    "rollerbattery.transit.integrator",
+)
+"""Modules not checked yet. Modules added meanwhile to a listed package are skipped too."""
+
+
+def _allowlisted(modname: str) -> bool:
+    return modname in TEMPORARY_ALLOWLIST or modname.rpartition(".")[0] in TEMPORARY_ALLOWLIST
+
+
+def _modules():
+    names = ["rollerbattery"]
+    for info in pkgutil.walk_packages(rollerbattery.__path__, "rollerbattery."):
+        if any(part.startswith("_") for part in info.name.split(".")[1:]) or _allowlisted(info.name):
+            continue
+        names.append(info.name)
+    return sorted(names)
+
+
+_SECTION = re.compile(r"^([A-Z][A-Za-z ]+)\n-{3,}\s*$", re.M)
+
+
+def documented_parameters(doc: str | None) -> set[str]:
+    """Names in the numpydoc ``Parameters`` (and ``Other Parameters``) sections of a docstring."""
+    if not doc:
+        return set()
+    doc = inspect.cleandoc(doc)
+    names: set[str] = set()
+    heads = list(_SECTION.finditer(doc))
+    for k, m in enumerate(heads):
+        if m.group(1).strip() not in ("Parameters", "Other Parameters"):
+            continue
+        body = doc[m.end(): heads[k + 1].start() if k + 1 < len(heads) else len(doc)]
+        for line in body.splitlines():
+            if not line.strip() or line.startswith((" ", "\t")):
+                continue  # descriptions are indented
+            head = line.split(" : ")[0].rstrip(":").strip()
+            for n in head.split(","):
+                n = n.strip().lstrip("*")
+                if n:
+                    names.add(n)
+    return names
+
+
+def _exempt() -> set:
+    from rollerbattery import cli
+
+    return {c.callback for c in cli.app.registered_commands}
+
+
+def _required(func) -> list[str]:
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return []
+    out = []
+    for i, (name, p) in enumerate(sig.parameters.items()):
+        if i == 0 and name in ("self", "cls"):
+            continue
+        out.append(name)
+    return out
+
+
+def _public_callables(mod):
+    """(qualified name, function, docstring holding its Parameters) of a module's public API."""
+    for name, obj in vars(mod).items():
+        if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
+            continue
+        if inspect.isfunction(obj):
+            yield f"{mod.__name__}.{name}", obj, obj.__doc__
+        elif inspect.isclass(obj):
+            fields = {f.name for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else set()
+            for mname, raw in vars(obj).items():
+                if (mname.startswith("_") and mname != "__init__") or mname in fields:
+                    continue  # private, or a dataclass field's default (e.g. a callable)
+                func = raw.__func__ if isinstance(raw, (staticmethod, classmethod)) else raw
+                if not inspect.isfunction(func):
+                    continue  # properties, attributes
+                if mname == "__init__":
+                    from pydantic import BaseModel
+
+                    if dataclasses.is_dataclass(obj) or issubclass(obj, BaseModel):
+                        continue
+                    doc = "\n".join(d for d in (obj.__doc__, func.__doc__) if d)
+                    yield f"{mod.__name__}.{name}.__init__", func, doc
+                else:
+                    yield f"{mod.__name__}.{name}.{mname}", func, func.__doc__
+
+
+def _undocumented():
+    exempt = _exempt()
+    problems = []
+    for modname in _modules():
+        mod = importlib.import_module(modname)
+        for qual, func, doc in _public_callables(mod):
+            if func in exempt:
+                continue
+            need = _required(func)
+            if not need:
+                continue
+            have = documented_parameters(doc)
+            missing = [n for n in need if n not in have]
+            if missing:
+                problems.append(f"{qual}: {', '.join(missing)}")
+    return problems
+
+
+def test_documented_parameters_parser():
+    doc = """Do it.
+
+    Parameters
+    ----------
+    a, b : float
+        Two numbers.
+    *args
+        More.
+    **kwargs : dict
+        Options.
+    c
+        Untyped.
+
+    Returns
+    -------
+    x : float
+        Not a parameter.
+    """
+    assert documented_parameters(doc) == {"a", "b", "args", "kwargs", "c"}
+    assert documented_parameters("No sections.") == set()
+
+
+def test_public_parameters_documented():
+    problems = _undocumented()
+    assert not problems, ("undocumented parameters (add them to the numpydoc 'Parameters' section):\n  "
+                          + "\n  ".join(problems))
+
+
+def test_allowlist_lists_only_the_two_packages_in_progress():
+    assert all(m.startswith(("rollerbattery.model", "rollerbattery.transit")) for m in TEMPORARY_ALLOWLIST)
