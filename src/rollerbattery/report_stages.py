@@ -43,24 +43,6 @@ FREQ_BAND = (0.02, 0.40)
 """Frequency band of the FRCs and of the linear design objective, cycles per unit time."""
 
 
-def linear_design_bounds() -> list[tuple[float, float]]:
-    """DE bounds of the linear design, ``[(f_lo, f_hi), (zeta_lo, zeta_hi)]`` per absorber A1..C.
-
-    MODEL_NOTES section 5 item 22: f in [0.05, 0.19] at A and B, [0.25, 0.33] at C, zeta in
-    [0.3, 7] %; the B range is widened to 0.33 so that Table 3's nonsymmetric B2 tuning (0.321) is
-    inside it (as in ``benchmarks/linear_design.py``).
-
-    Returns
-    -------
-    list of (float, float)
-        14 pairs, in the order of :data:`~rollerbattery.parameters.ABSORBER_NAMES`.
-    """
-    b: list[tuple[float, float]] = []
-    for n in ABSORBER_NAMES:
-        b += [(0.25, 0.33) if n == "C" else (0.05, 0.33 if n.startswith("B") else 0.19), (0.003, 0.07)]
-    return b
-
-
 def _freqs(ctx: Context) -> np.ndarray:
     return np.linspace(FREQ_BAND[0], FREQ_BAND[1], int(ctx.budget.frc_points))
 
@@ -229,19 +211,21 @@ def design_linear(ctx: Context) -> StageResult:
     StageResult
     """
     from .design.evolution import evolve
+    from .design.linear import DE_DEFAULTS, battery_bounds, param_names
     from .design.objectives import LinearAbsorberProblem
     from .reference import tables
 
     b = ctx.budget
     freqs = _freqs(ctx)
-    bounds = linear_design_bounds()
-    names = [f"{v}_{a}" for a in ABSORBER_NAMES for v in ("f", "zeta")]
+    bounds = battery_bounds(ABSORBER_NAMES)  # the bounds of `rollerbattery design-linear`
+    names = param_names(ABSORBER_NAMES)
+    mut, cr = DE_DEFAULTS["mutation"], DE_DEFAULTS["recombination"]
     budget_text = (f"{b.de_popsize} members x {b.de_generations} generations (the paper: 25 x 350), seed {b.seed}, "
-                   "mutation 0.9, crossover 0.9, strategy best1bin")
+                   f"mutation {mut}, crossover {cr}, strategy best1bin")
+    bounds_text = "; ".join(f"{n} in [{lo:g}, {hi:g}]" for n, (lo, hi) in zip(names, bounds))
     res = StageResult(notes=[
-        f"Budget {b.name!r}: {budget_text}. Objective \u039b of Eq. 8 on {len(freqs)} frequencies. Bounds: f in "
-        "[0.05, 0.19] at A, [0.05, 0.33] at B, [0.25, 0.33] at C; \u03b6 in [0.3, 7] % (MODEL_NOTES \u00a75 item 22, "
-        "B widened to contain Table 3's B2)."])
+        f"Budget {b.name!r}: {budget_text}. Objective \u039b of Eq. 8 on {len(freqs)} frequencies.",
+        f"Bounds (those of rollerbattery design-linear; zeta as a fraction): {bounds_text}."])
     t3 = tables()["table3_linear_absorbers_optimal"]
     cols = t3["columns"]
     paper_rows = {r[0]: r for r in t3["rows"]}
@@ -253,8 +237,9 @@ def design_linear(ctx: Context) -> StageResult:
         ck.unlink(missing_ok=True)
         r = None
         for k, gen in enumerate(_design_blocks(b.de_generations)):
-            r = evolve(prob.evaluate_batch, bounds, popsize=b.de_popsize, generations=gen, seed=b.seed,
-                       workers=ctx.workers, checkpoint=ck, resume=ck if k else None, names=names)
+            r = evolve(prob.evaluate_batch, bounds, popsize=b.de_popsize, mutation=mut, recombination=cr,
+                       generations=gen, seed=b.seed, workers=ctx.workers, checkpoint=ck, resume=ck if k else None,
+                       names=names)
             ctx.progress(li * b.de_generations + gen, total)
         design = prob.absorbers_from_x(r.x)
         lam_ours = float(r.fun)
@@ -341,4 +326,4 @@ def design_linear_modal(ctx: Context) -> StageResult:
 
 
 __all__ = ["FRC_FIGURES", "LOADS", "MODAL_CONFIGS", "MODE_FIGURES", "design_linear", "design_linear_modal", "frc",
-           "inputs", "linear_design_bounds", "modal"]
+           "inputs", "modal"]
