@@ -137,3 +137,40 @@ def test_markdown_converter():
     assert h.count("<ul>") == 2 and "<li>nested</li>" in h and "<ol>" in h
     assert "<td>1 | 2</td>" in h and "<td><code>c</code></td>" in h
     assert "&lt;code&gt;" in h
+
+
+def test_design_stage_in_blocks_equals_one_uninterrupted_run(tmp_path):
+    """The stage runs DE in resumed blocks (for its progress bar); the design is that of one run."""
+    import numpy as np
+
+    from rollerbattery.design.evolution import evolve
+    from rollerbattery.design.linear import battery_bounds
+    from rollerbattery.design.objectives import LinearAbsorberProblem
+    from rollerbattery.parameters import Parameters
+
+    budget = Budget("tiny", de_popsize=6, de_generations=5, frc_points=101, seed=3)
+    stages = [s for s in STAGES if s.name == "design_linear"]
+    doc = run_reproduction(tmp_path, budget, stages=stages)
+    st = doc["stages"]["design_linear"]
+    assert st["status"] == "ok", st["message"]
+    prob = LinearAbsorberProblem(Parameters(), "skew", freqs=np.linspace(0.02, 0.40, 101))
+    r = evolve(prob.evaluate_batch, battery_bounds(), popsize=6, generations=5, seed=3)
+    data = st["data"]["skew"]
+    assert data["objective"] == r.fun and data["history"] == [float(v) for v in r.history]
+    assert data["generations"] == 5 and data["objective_paper"] > 0
+    assert (tmp_path / data["design_file"]).exists()
+    assert {t["paper_ref"] for t in st["tables"]} == {"Table 3"}
+    assert any(f["paper_ref"] == "Fig. 14" for f in st["figures"])
+
+
+def test_cli_reproduce_refuses_bad_options(tmp_path):
+    from typer.testing import CliRunner
+
+    from rollerbattery.cli import app
+
+    runner = CliRunner()
+    r = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--budget", "huge"])
+    assert r.exit_code == 2 and "quick" in r.output
+    r = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--workers", "2", "--scheduler", "tcp://x:1"])
+    assert r.exit_code == 2 and "exclusive" in r.output
+    assert not (tmp_path / "index.html").exists()

@@ -578,7 +578,7 @@ class _Progress:
             return
         t = self.tasks[r.name]
         state = {"ok": f"[green]ok[/] {r.wall_s:.1f} s", "failed": "[red]FAILED[/]",
-                 "skipped": "[yellow]skipped[/]"}.get(r.status, "pending")
+                 "skipped": f"[yellow]skipped[/]: {r.message[:60]}"}.get(r.status, f"pending: {r.message[:60]}")
         task = self.bar.tasks[[x.id for x in self.bar.tasks].index(t)]
         self.bar.update(t, completed=task.total if r.status == "ok" else task.completed, state=state)
         self.bar.stop_task(t)
