@@ -174,3 +174,11 @@ def test_cli_reproduce_refuses_bad_options(tmp_path):
     r = runner.invoke(app, ["reproduce", "--out", str(tmp_path), "--workers", "2", "--scheduler", "tcp://x:1"])
     assert r.exit_code == 2 and "exclusive" in r.output
     assert not (tmp_path / "index.html").exists()
+
+
+def test_model_choices_fall_back_to_the_shipped_copy(monkeypatch, tmp_path):
+    import rollerbattery.report_html as rh
+
+    monkeypatch.setattr(rh, "MODEL_MD_REPO", tmp_path / "absent.md")
+    text, source = rh.model_choices()
+    assert "package" in source and text.startswith("# The roller-battery model")

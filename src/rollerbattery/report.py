@@ -553,9 +553,11 @@ class _Progress:
         from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-        self.bar = Progress(TextColumn("{task.description:<22}"), BarColumn(), MofNCompleteColumn(),
-                            TimeElapsedColumn(), TextColumn("{task.fields[state]}"),
-                            console=Console(file=sys.stderr))
+        console = Console(file=sys.stderr)
+        if not console.is_terminal:  # a log file: print the final display wide enough to read
+            console = Console(file=sys.stderr, width=130)
+        self.bar = Progress(TextColumn("{task.description:<22}"), BarColumn(bar_width=30), MofNCompleteColumn(),
+                            TimeElapsedColumn(), TextColumn("{task.fields[state]}"), console=console)
         for s in stages:
             self.tasks[s.name] = self.bar.add_task(s.name, total=1, start=False,
                                                    state="pending: " + s.pending[:60] if s.run is None else "")
@@ -746,7 +748,7 @@ def fmt_tol(r: Row) -> str:
     if r.tol_kind == "abs":
         return f"\u00b1{r.tolerance:g} {_diff_unit(r.unit)}".strip()
     if r.tol_kind == "max_rel":
-        return f"\u2264 {100 * r.tolerance:+g} %"
+        return f"\u2264 {100 * r.tolerance:g} %"
     return f"\u00b1{100 * r.tolerance:g} %"
 
 
