@@ -291,8 +291,8 @@ def design_linear(
             result = _lin.design_structure(load_structure(structure), objective, **settings)
     except _params.ParameterError as exc:
         _fail(str(exc))
-    except ValueError as exc:  # incompatible checkpoint, refused settings
-        _fail(str(exc))
+    except _lin.DesignInputError as exc:  # incompatible checkpoint
+        _fail(f"--resume {resume}: {exc}")
     finally:
         if client is not None:
             client.close()

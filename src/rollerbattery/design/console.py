@@ -15,11 +15,13 @@ FIGURE_POINTS = {"skew": {"fig10": ("P8", "A4"), "fig11": ("B2", "C")},
 def _console(file=None):
     from rich.console import Console
 
-    return Console(width=130, file=file)
+    return Console(width=130, file=file, markup=False, highlight=False)
 
 
 def _fmt(v: float | None, spec: str = ".6g") -> str:
-    return "" if v is None or not math.isfinite(v) else format(v, spec)
+    if v is None or math.isnan(v):
+        return "n/a"
+    return format(v, spec) if math.isfinite(v) else "inf"
 
 
 def print_frc_summary(summary: dict[str, Any], file=None) -> None:
@@ -83,7 +85,7 @@ def print_design(design, paper_tuning: dict | None = None, modes=None, file=None
             row.append(f"{100 * paper_tuning[n]['zeta']:.2f}")
         tab.add_row(*row)
     con.print(tab)
-    name = "Lambda (Eq. 8)" if design.kind == "area" else f"objective ({design.kind})"
+    name = "Lambda (Eq. 8)" if design.kind == "area" and design.load else f"objective ({design.kind})"
     con.print(f"{name}: ours {_fmt(design.objective)}"
               + (f", paper's Table 3 design in our model {_fmt(design.objective_paper)}"
                  if design.objective_paper is not None else "")

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -124,6 +123,10 @@ class LinearDesign:
         return design_to_toml(self.absorbers)
 
 
+class DesignInputError(ValueError):
+    """A design run was refused before it started (e.g. a checkpoint of another problem)."""
+
+
 def check_resume(problem, bounds, path) -> None:
     """Refuse a checkpoint written for another problem.
 
@@ -141,15 +144,18 @@ def check_resume(problem, bounds, path) -> None:
 
     Raises
     ------
-    ValueError
+    DesignInputError
         If the file is not a checkpoint, has other bounds, or its best member's objective differs
         (relative 1e-9) from the problem's.
     """
-    state = read_checkpoint(path)
+    try:
+        state = read_checkpoint(path)
+    except (OSError, ValueError, KeyError) as exc:
+        raise DesignInputError(f"cannot resume from {path}: not a readable checkpoint ({exc})") from None
     b = np.asarray(bounds, dtype=float)
     sb = np.asarray(state["bounds"], dtype=float)
     if sb.shape != b.shape:
-        raise ValueError(f"cannot resume from {path}: it has {sb.shape[0]} parameters, this problem {b.shape[0]}")
+        raise DesignInputError(f"cannot resume from {path}: it has {sb.shape[0]} parameters, this problem {b.shape[0]}")
     e = np.asarray(state["population_energies"], dtype=float)
     k = int(np.argmin(e))
     if not math.isfinite(e[k]):
@@ -157,7 +163,7 @@ def check_resume(problem, bounds, path) -> None:
     x = 0.5 * (sb[:, 0] + sb[:, 1]) + (np.asarray(state["population"][k], dtype=float) - 0.5) * np.abs(sb[:, 1] - sb[:, 0])
     v = float(problem.evaluate_batch(x[None, :])[0])
     if not (math.isfinite(v) and abs(v - e[k]) <= 1e-9 * abs(e[k])):
-        raise ValueError(f"cannot resume from {path}: it was written for another problem (its best member has "
+        raise DesignInputError(f"cannot resume from {path}: it was written for another problem (its best member has "
                          f"objective {e[k]:.10g} there, {v:.10g} here); check the load, objective and structure")
 
 
@@ -167,9 +173,14 @@ def _run(problem, bounds, names, *, popsize, mutation, recombination, generation
         check_resume(problem, bounds, resume)
         if checkpoint is None:
             checkpoint = resume
-    return evolve(problem.evaluate_batch, bounds, popsize=popsize, mutation=mutation, recombination=recombination,
-                  generations=generations, seed=seed, workers=workers, checkpoint=checkpoint, resume=resume,
-                  progress=progress, names=names)
+    try:
+        return evolve(problem.evaluate_batch, bounds, popsize=popsize, mutation=mutation,
+                      recombination=recombination, generations=generations, seed=seed, workers=workers,
+                      checkpoint=checkpoint, resume=resume, progress=progress, names=names)
+    except ValueError as exc:
+        if str(exc).startswith("cannot resume"):
+            raise DesignInputError(str(exc)) from None
+        raise
 
 
 def battery_problem(load: str = "skew", kind: str = "area", params: Parameters | None = None,
@@ -285,5 +296,5 @@ def paper_table3(load: str) -> dict[str, dict[str, float]]:
     return {n: {"f": a.f, "zeta": a.zeta} for n, a in preset(PAPER_PRESET[load]).items()}
 
 
-__all__ = ["BATTERY_LOADS", "PAPER_PRESET", "DE_DEFAULTS", "battery_bounds", "param_names", "LinearDesign",
+__all__ = ["DesignInputError", "BATTERY_LOADS", "PAPER_PRESET", "DE_DEFAULTS", "battery_bounds", "param_names", "LinearDesign",
            "check_resume", "battery_problem", "design_battery", "design_structure", "paper_table3"]

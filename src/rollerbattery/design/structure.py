@@ -454,10 +454,9 @@ class StructureProblem:
     # -- responses ---------------------------------------------------------------------------------
     def _direct(self, K: np.ndarray, C: np.ndarray, load: np.ndarray, idx: np.ndarray) -> np.ndarray:
         w = self.omega
-        Z = K[None] - (w**2)[:, None, None] * self.M[None] + 1j * w[:, None, None] * C[None]
-        if len(load) != self.n:  # uncontrolled: structure block only
-            ns = len(load)
-            Z = Z[:, :ns, :ns]
+        nk = len(load)  # N, or the structure block only (uncontrolled)
+        M = self.M[:nk, :nk]
+        Z = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
         X = np.linalg.solve(Z, np.broadcast_to(load.astype(complex), (len(w), len(load)))[..., None])[..., 0]
         return X[:, idx].T  # (n_out, n_freqs)
 

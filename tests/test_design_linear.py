@@ -1,0 +1,248 @@
+"""Linear absorber design of the battery (paper Table 3) and the frc / design-linear commands."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rollerbattery.design.evolution import read_checkpoint
+from rollerbattery.design.linear import (DesignInputError, battery_bounds, battery_problem, design_battery,
+                                         paper_table3)
+from rollerbattery.design.objectives import frc_objective
+from rollerbattery.linear.frc import battery_frcs
+from rollerbattery.parameters import ABSORBER_NAMES, Parameters, load_absorbers
+
+ROOT = Path(__file__).resolve().parents[1]
+JSON_KEYS = {"absorbers", "objective", "objective_uncontrolled", "objective_paper", "generations", "wall_s"}
+# the CI budget: 25 members x 60 generations (the paper's 350 take ~21 s per load); with seed 1 our
+# design beats Table 3 from generation 35 (skew) and 29 (nonsym) on (measured), so 60 leaves a margin
+BUDGET = dict(popsize=25, generations=60, seed=1)
+# the kill/resume, dask and workers runs (small, but long enough to be killed mid-way)
+GENS = 30
+RUN = ("--load", "nonsym", "--generations", str(GENS), "--popsize", "12", "--seed", "7")
+
+
+def cli(*args, check=True, timeout=300):
+    p = subprocess.run([sys.executable, "-m", "rollerbattery.cli", *args], capture_output=True, text=True,
+                       timeout=timeout)
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+@pytest.fixture(scope="module")
+def problems():
+    return {load: battery_problem(load) for load in ("skew", "nonsym")}
+
+
+@pytest.fixture(scope="module")
+def reference_run():
+    """The uninterrupted, in-process run of RUN: the design every other route must reproduce."""
+    return design_battery("nonsym", popsize=12, generations=GENS, seed=7).to_json_dict()
+
+
+@pytest.mark.parametrize("load", ["skew", "nonsym"])
+def test_design_beats_paper_table3(problems, load):
+    d = design_battery(load, problem=problems[load], **BUDGET)
+    prob = problems[load]
+    paper = prob.evaluate(prob.x_from_absorbers(load_absorbers(f"paper-linear-{load}")))
+    assert d.objective_paper == paper
+    assert d.objective <= paper < d.objective_uncontrolled
+    x = np.array([d.absorbers[n][k] for n in ABSORBER_NAMES for k in ("f", "zeta")])
+    np.testing.assert_array_equal(x, d.evolution.x)
+    assert prob.evaluate(x) == d.objective
+    h = d.evolution.normalized_history()
+    assert h[0] == 1.0 and np.all(np.diff(h) <= 0) and len(h) == BUDGET["generations"] + 1
+    lo, hi = np.array(battery_bounds()).T
+    assert np.all(x >= lo) and np.all(x <= hi)
+    print(f"{load}: Lambda ours {d.objective:.6e}, paper {paper:.6e}, uncontrolled {d.objective_uncontrolled:.6e}")
+
+
+def test_same_seed_same_design(problems):
+    kw = dict(popsize=10, generations=10, problem=problems["skew"])
+    a, b = design_battery("skew", seed=4, **kw), design_battery("skew", seed=4, **kw)
+    c = design_battery("skew", seed=5, **kw)
+    assert a.to_json_dict()["absorbers"] == b.to_json_dict()["absorbers"] and a.objective == b.objective
+    np.testing.assert_array_equal(a.evolution.history, b.evolution.history)
+    assert c.objective != a.objective
+
+
+def test_paper_table3_matches_reference_json():
+    import rollerbattery.reference as ref
+
+    rows = {r[0]: r for r in ref.tables()["table3_linear_absorbers_optimal"]["rows"]}
+    for load, (fi, zi) in (("skew", (1, 2)), ("nonsym", (3, 4))):
+        t = paper_table3(load)
+        assert list(t) == list(ABSORBER_NAMES)
+        for n, a in t.items():
+            assert a["f"] == rows[n][fi] and a["zeta"] == pytest.approx(rows[n][zi] / 100)
+
+
+# -- the design-linear command ---------------------------------------------------------------------
+def test_cli_json_keys_out_file_and_tables(tmp_path, reference_run):
+    out = tmp_path / "design.toml"
+    p = cli("design-linear", *RUN, "--out", str(out), "--json")
+    d = json.loads(p.stdout)
+    assert set(d) == JSON_KEYS
+    assert set(d["absorbers"]) == set(ABSORBER_NAMES)
+    assert all(set(a) == {"f", "zeta"} and 0 < a["zeta"] < 0.1 for a in d["absorbers"].values())  # a fraction
+    assert d["generations"] == GENS and d["wall_s"] > 0
+    assert d["objective"] <= d["objective_uncontrolled"] and d["objective_paper"] > 0
+    # same seed, same design, in another process
+    assert d["absorbers"] == reference_run["absorbers"] and d["objective"] == reference_run["objective"]
+    # the tables (Table 3 comparison, modal table) go to stderr with --json
+    assert "Table 3" in p.stderr and "Modes of the battery" in p.stderr and "table5" in p.stderr
+    # --out is a design file that --absorbers accepts everywhere
+    table = load_absorbers(out)
+    assert set(table) == set(ABSORBER_NAMES) and table["C"].f == d["absorbers"]["C"]["f"]
+    m = json.loads(cli("modal", "--absorbers", str(out), "--json").stdout)
+    assert len(m["modes"]) == 16
+    ctrl, unc = battery_frcs(Parameters(), str(out), "nonsym")  # what frc --absorbers FILE computes
+    assert frc_objective(ctrl) == pytest.approx(d["objective"], rel=1e-9)
+    assert frc_objective(unc) == pytest.approx(d["objective_uncontrolled"], rel=1e-9)
+
+
+def test_cli_text_output_and_structure(tmp_path):
+    p = cli("design-linear", "--load", "skew", "--generations", "3", "--popsize", "6")
+    assert "f Table 3" in p.stdout and "Lambda (Eq. 8)" in p.stdout and "paper's Table 3 design" in p.stdout
+    assert "Modes of the battery with the designed absorbers" in p.stdout and "table4" in p.stdout
+    out = tmp_path / "s.toml"
+    p = cli("design-linear", "--structure", str(ROOT / "examples" / "two_storey_frame.toml"), "--generations", "20",
+            "--objective", "peak", "--out", str(out), "--json")
+    d = json.loads(p.stdout)
+    assert set(d) == JSON_KEYS and set(d["absorbers"]) == {"TMD_top", "TMD_first"} and d["objective_paper"] is None
+    assert d["objective"] < d["objective_uncontrolled"]
+    assert set(tomllib.loads(out.read_text())["absorbers"]) == {"TMD_top", "TMD_first"}
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("--load", "bogus"), "--load 'bogus': allowed values are skew, nonsym"),
+    ((), "give exactly one of --load (skew | nonsym) and --structure"),
+    (("--load", "skew", "--structure", "x.toml"), "give exactly one of --load"),
+    (("--load", "skew", "--objective", "rms"), "--objective 'rms': allowed values are area, peak, h2"),
+    (("--load", "skew", "--generations", "-1"), "--generations -1: must be >= 0"),
+    (("--load", "skew", "--popsize", "3"), "--popsize 3: must be >= 5"),
+    (("--load", "skew", "--mutation", "3"), "--mutation 3.0: allowed range (0, 2]"),
+    (("--load", "skew", "--recombination", "1.5"), "--recombination 1.5: allowed range [0, 1]"),
+    (("--load", "skew", "--workers", "0"), "--workers 0: must be >= 1"),
+    (("--load", "skew", "--workers", "2", "--scheduler", "tcp://x:1"), "at most one of --workers N and --scheduler"),
+    (("--load", "skew", "--checkpoint", "c.txt"), "--checkpoint c.txt: the file must end in .npz or .json"),
+    (("--load", "skew", "--resume", "missing.npz"), "--resume missing.npz: no such checkpoint file"),
+    (("--structure", "missing.toml"), "--structure missing.toml: no such file"),
+    (("--load", "skew", "--generations", "abc"), "--generations"),
+])
+def test_cli_refuses_bad_input(args, needle):
+    p = cli("design-linear", *args, check=False)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    assert needle in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+
+
+def test_cli_refuses_bad_structure_and_foreign_checkpoint(tmp_path, problems):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((ROOT / "examples" / "tmd_one_dof.toml").read_text().replace('kind = "peak"', 'kind = "rms"'))
+    p = cli("design-linear", "--structure", str(bad), check=False)
+    assert p.returncode == 2 and "objective.kind = 'rms'" in p.stderr and "Traceback" not in p.stderr
+    # a checkpoint of the skew problem cannot be resumed as nonsym (same bounds and settings)
+    ck = tmp_path / "c.npz"
+    design_battery("skew", popsize=6, generations=2, checkpoint=ck, problem=problems["skew"])
+    p = cli("design-linear", "--load", "nonsym", "--generations", "4", "--popsize", "6", "--resume", str(ck),
+            check=False)
+    assert p.returncode == 2 and "written for another problem" in p.stderr and "Traceback" not in p.stderr
+    with pytest.raises(DesignInputError, match=r"popsize \(checkpoint 6, requested 7\)"):
+        design_battery("skew", popsize=7, generations=4, resume=ck, problem=problems["skew"])
+    with pytest.raises(DesignInputError, match="not a readable checkpoint"):
+        design_battery("skew", popsize=6, generations=4, resume=bad, problem=problems["skew"])
+
+
+def _generation(path: Path) -> int:
+    try:
+        return int(read_checkpoint(path)["meta"]["generation"])
+    except (OSError, ValueError, KeyError):
+        return -1
+
+
+def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
+    ck = tmp_path / "run.npz"
+    log = tmp_path / "log.txt"
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen([sys.executable, "-m", "rollerbattery.cli", "design-linear", *RUN,
+                                 "--checkpoint", str(ck), "--json"], stdout=fh, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 120
+        gen = -1
+        while time.monotonic() < deadline and proc.poll() is None:
+            gen = _generation(ck) if ck.exists() else -1
+            if gen >= 8:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, log.read_text()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    killed_at = _generation(ck)
+    assert 8 <= killed_at < GENS
+    d = json.loads(cli("design-linear", *RUN, "--resume", str(ck), "--json").stdout)
+    assert d["absorbers"] == reference_run["absorbers"]
+    assert d["objective"] == reference_run["objective"] and d["generations"] == GENS
+    assert _generation(ck) == GENS  # checkpointing continued into the resumed file
+
+
+def test_cli_dask_scheduler_gives_the_local_design(reference_run):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        d = json.loads(cli("design-linear", *RUN, "--scheduler", cluster.scheduler_address, "--json").stdout)
+    assert d["absorbers"] == reference_run["absorbers"] and d["objective"] == reference_run["objective"]
+
+
+def test_cli_bad_scheduler_address():
+    pytest.importorskip("distributed")
+    p = cli("design-linear", "--load", "skew", "--scheduler", "bogus://host:1", check=False, timeout=120)
+    assert p.returncode == 2 and "--scheduler bogus://host:1: cannot connect" in p.stderr
+    assert "Traceback" not in p.stderr
+
+
+def test_cli_workers_gives_the_local_design(reference_run):
+    d = json.loads(cli("design-linear", *RUN, "--workers", "2", "--json").stdout)
+    assert d["absorbers"] == reference_run["absorbers"] and d["objective"] == reference_run["objective"]
+
+
+# -- the frc command -------------------------------------------------------------------------------
+def test_frc_command(tmp_path):
+    from rollerbattery.linear.frc import read_netcdf
+
+    out = tmp_path / "frc.nc"
+    d = json.loads(cli("frc", "--load", "skew", "--out", str(out), "--plot", str(tmp_path / "figs"),
+                       "--json").stdout)
+    assert d["absorbers"] == "paper-linear-skew" and d["n_freqs"] == 1001
+    assert d["objective"]["area"] < d["objective_uncontrolled"]["area"]
+    assert set(d["peaks"]) == set(d["peaks_uncontrolled"]) and len(d["peaks"]) == 15
+    ctrl, unc = read_netcdf(out), read_netcdf(tmp_path / "frc_uncontrolled.nc")
+    assert ctrl.outputs == unc.outputs and len(ctrl.dofs) == 37 and len(unc.dofs) == 30
+    names = sorted(p.name for p in (tmp_path / "figs").iterdir())
+    assert names == ["fig10_skew_P8_A4.png", "fig11_skew_B2_C.png", "frc_skew_all_points.png"]
+    assert all((tmp_path / "figs" / n).stat().st_size > 5000 for n in names)
+    text = cli("frc", "--load", "nonsym", "--absorbers", "none", "--n-freqs", "201").stdout
+    assert "P4" in text and "Lambda of Eq. 8" in text and "201 frequencies" in text and "(ratio 1.0000)" in text
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("--load", "bogus"), "--load 'bogus': allowed values are skew, nonsym"),
+    (("--load", "skew", "--absorbers", "paper-bogus"), "paper-linear-skew"),
+    (("--load", "skew", "--n-freqs", "1"), "--n-freqs 1: allowed range 3..200000"),
+    ((), "--load"),
+])
+def test_frc_refuses_bad_input(args, needle):
+    p = cli("frc", *args, check=False)
+    assert p.returncode == 2 and needle in p.stderr and "Traceback" not in p.stderr + p.stdout, p.stderr
