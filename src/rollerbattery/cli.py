@@ -147,6 +147,15 @@ _LOADS = ("skew", "nonsym")
 _OBJECTIVES = ("area", "peak", "h2")
 
 
+def _one_blas_thread() -> None:
+    """One BLAS thread per process unless the user set it (small eigenproblems; before numpy is imported)."""
+    import os
+
+    if "numpy" not in sys.modules:
+        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ.setdefault(var, "1")
+
+
 @app.command()
 def frc(
     load: Annotated[str, typer.Option("--load", help="roller-force distribution: skew | nonsym")],
@@ -162,6 +171,7 @@ def frc(
     params: ParamsOpt = None,
 ) -> None:
     """Acceleration FRCs of the 15 points under harmonic roller forces, controlled vs uncontrolled."""
+    _one_blas_thread()
     import numpy as np
 
     t0 = time.perf_counter()
@@ -235,6 +245,7 @@ def design_linear(
     params: ParamsOpt = None,
 ) -> None:
     """Tune the linear absorbers by Differential Evolution (paper Table 3), for the battery or any structure."""
+    _one_blas_thread()
     if (load is None) == (structure is None):
         _fail("give exactly one of --load (skew | nonsym) and --structure FILE.toml")
     if load is not None and load not in _LOADS:

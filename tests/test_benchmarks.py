@@ -1,0 +1,52 @@
+"""benchmarks/run.py: registry, --only, --list and the JSON shape (with a tiny registered benchmark)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def load_runner():
+    sys.path.insert(0, str(BENCH))
+    try:
+        import run
+    finally:
+        sys.path.remove(str(BENCH))
+    return run
+
+
+def test_registry_has_the_linear_design():
+    run = load_runner()
+    assert "linear_design" in run.BENCHMARKS
+    assert callable(run.load("linear_design"))
+
+
+def test_only_selects_and_merges(capsys, monkeypatch):
+    run = load_runner()
+    monkeypatch.setitem(run.BENCHMARKS, "tiny", "test_benchmarks:tiny_benchmark")
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    assert run.main(["--json", "--only", "tiny"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["tiny_s"] == 0.5 and doc["benchmarks"]["tiny"]["tiny_s"] == 0.5
+    assert "linear_design" not in doc["benchmarks"] and doc["machine"]["cpus"] >= 1
+    assert run.main(["--only", "nonsense"]) == 2
+    assert "allowed: linear_design" in capsys.readouterr().err
+
+
+def tiny_benchmark():
+    return {"tiny_s": 0.5}
+
+
+def test_linear_design_benchmark_figures():
+    """The real benchmark with a 2-generation budget: the keys that make bench reports."""
+    run = load_runner()
+    out = run.load("linear_design")(generations=2, loads=("nonsym",))
+    assert out["linear_design_full_s"] > 0 and out["linear_design_generations"] == 2
+    assert out["linear_design_nonsym_lambda_ours"] <= out["linear_design_nonsym_lambda_uncontrolled"]
+
+
+def test_list_command():
+    p = subprocess.run([sys.executable, str(BENCH / "run.py"), "--list"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "linear_design" in p.stdout.split()
