@@ -101,13 +101,9 @@ def reproduce(
     params: ParamsOpt = None,
 ) -> None:
     """Recompute the paper's study into OUT/index.html (the report), results.json, netCDF and figures."""
-    import os
-
-    # The stages solve many small dense problems (74 x 74 eigen-decompositions per DE member), for which
-    # a multithreaded BLAS is 2-3x slower on a loaded machine and oversubscribes the cores with --workers.
-    # One BLAS thread per process unless the user chose otherwise (numpy is not imported yet here).
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+    # many small dense problems (74 x 74 eigen-decompositions per DE member): a multithreaded BLAS is
+    # 2-3x slower on a loaded machine and oversubscribes the cores with --workers
+    _one_blas_thread()
     from .report import BUDGETS, run_reproduction
 
     if budget not in BUDGETS:
