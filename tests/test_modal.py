@@ -95,7 +95,7 @@ def test_result_serialization(params, tmp_path):
 def test_dof_names_follow_the_paper(params):
     s = System(params, vehicle=True)
     assert s.dofs[:9] == ("theta_A1", "theta_A2", "theta_A3", "theta_A4", "theta_B1", "theta_B2", "theta_C",
-                          "theta_cab", "b")
+                          "u_cab", "w_cab")
     assert s.dofs[9] == "X_2" and s.dofs[27] == "X_20"
     assert s.dofs[28:32] == ("eta_1", "eta_2", "eta_3", "eta_4")
     assert s.dofs[32:] == tuple(f"delta_{n}" for n in ("A1", "A2", "A3", "A4", "B1", "B2", "C"))

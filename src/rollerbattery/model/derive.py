@@ -11,7 +11,7 @@ Alongside these the module derives the energy function E = u'.p - L with the exp
 derivative of L (dE/dt = -dL/dt|explicit + u'.Q), the positions, velocities and accelerations of
 the named points, and the linearization (M0, G0 = df/du', K0 = df/du, B0 = df/dw) at
 u = u' = w = 0. Everything is generated into one Python module of numba-compiled functions
-(``*_eval``, ``*_energy``, ``*_points``) plus numpy functions for the linearization; the module
+(``*_eval``, ``*_energy``, ``*_points``, ``*_forces``) plus numpy functions for the linearization; the module
 is cached on disk, keyed by a hash of the element definitions, so the symbolic work runs once.
 """
 
@@ -31,7 +31,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from . import elements as _elements
 
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 
 
 # -- symbolic derivation -----------------------------------------------------------------------
@@ -177,6 +177,10 @@ def _generate_element(el: _elements.Element) -> str:
             outs += [(f"out[{k}, 0, {c}]", r[c]), (f"out[{k}, 1, {c}]", v[c]), (f"out[{k}, 2, {c}]", a[c])]
     _emit(L, outs)
 
+    if el.forces:
+        head("forces", ", out")
+        _emit(L, [(f"out[{k}]", e) for k, e in enumerate(el.forces.values())])
+
     # linearization (numpy; evaluated once per parameter set)
     L.append("")
     L.append(f"def {el.name}_linear(p):")
@@ -200,6 +204,7 @@ def _generate_element(el: _elements.Element) -> str:
     L.append(f"{el.name.upper()}_INPUTS = {tuple(s.name for s in el.inputs)!r}")
     L.append(f"{el.name.upper()}_PARAMS = {tuple(s.name for s in el.params)!r}")
     L.append(f"{el.name.upper()}_POINTS = {tuple(el.points)!r}")
+    L.append(f"{el.name.upper()}_FORCES = {tuple(el.forces)!r}")
     return "\n".join(L)
 
 
@@ -207,6 +212,7 @@ def _source_hash() -> str:
     h = hashlib.sha256()
     h.update(inspect.getsource(_elements).encode())
     h.update(inspect.getsource(sys.modules[__name__]).encode())
+    h.update(_kernels_template().encode())
     h.update(sp.__version__.encode())
     h.update(GENERATOR_VERSION.encode())
     return h.hexdigest()[:16]
@@ -230,7 +236,14 @@ def generate_source() -> str:
     ]
     for make in _elements.ELEMENTS.values():
         parts.append(_generate_element(make()))
+    parts.append("")
+    parts.append("# ---- transit kernels: rollerbattery/model/_kernels_template.py, verbatim ----")
+    parts.append(_kernels_template())
     return "\n".join(parts) + "\n"
+
+
+def _kernels_template() -> str:
+    return (Path(__file__).parent / "_kernels_template.py").read_text()
 
 
 _MODULE: ModuleType | None = None

@@ -6,8 +6,10 @@ Two *elements* carry every nonlinear and every configuration-dependent term of t
   theta_C), the vertical translation v_C of hinge C (the beam tip), the seven absorbers
   delta_A1..delta_C (Eq. 3), the eight roller-cable contact springs acting on the cable nodes
   under the rollers, with the grip separations h_i(t) of Eq. 2 as time-varying inputs.
-* ``vehicle``: the cabin pendulum with suspension (theta_cab, b) hanging from the grip point on
-  the cable element it is on (nodes X_a, X_b, linear shape functions N_a(t), N_b(t) as inputs).
+* ``vehicle``: the cabin pendulum with suspension hanging from the grip point on the cable
+  element it is on (nodes X_a, X_b, linear shape functions N_a(t), N_b(t) as inputs); its
+  coordinates are the cabin's displacement (u_cab, w_cab), from which the paper's theta_cab and b
+  follow by a point transformation (see :func:`vehicle`).
 
 Each element is given as point masses at positions r(u, w) (2-vectors in the battery frame
 (e1, e2)), a potential energy V(u, w) and a nonconservative generalized force Q(u, u'). The kinetic
@@ -43,6 +45,7 @@ class Element:
     V : potential energy
     Q : nonconservative generalized force (column, one entry per coordinate)
     points : named output points (position 2-vectors)
+    forces : named output forces (scalar expressions of u, u', w, p), e.g. absorber force laws
     """
 
     name: str
@@ -56,6 +59,7 @@ class Element:
     V: sp.Expr
     Q: sp.Matrix
     points: dict[str, sp.Matrix] = field(default_factory=dict)
+    forces: dict[str, sp.Expr] = field(default_factory=dict)
 
 
 def _R(th: sp.Expr) -> sp.Matrix:
@@ -115,45 +119,75 @@ def battery() -> Element:
     # fictitious contact springs: roller normal displacement - cable node - grip separation
     V = sp.Rational(1, 2) * K * sum(((e2.T * (rS[i] - rS0[i]))[0] - X[i] - h[i]) ** 2 for i in range(8))
     Q = sp.zeros(len(u), 1)
+    forces: dict[str, sp.Expr] = {}
     for j, n in enumerate(names):
         k, c, xk, xd, x = (P[f"{p}_{n}"] for p in ("k", "c", "xik", "xid", "x"))
         g = sp.exp(-de[j] ** 2 / x**2)
-        V += sp.Rational(1, 2) * k * (de[j] ** 2 + xk * x**2 * g)  # Eq. 6
+        V_n = sp.Rational(1, 2) * k * (de[j] ** 2 + xk * x**2 * g)  # Eq. 6
+        V += V_n
         Q[u.index(de[j])] = -c * (1 - xd * g) * ud[u.index(de[j])]  # Eq. 7
+        # force exerted by the absorber's spring and damper on its mass (restoring: opposite to the stroke)
+        forces[f"spring_{n}"] = -sp.diff(V_n, de[j])
+        forces[f"damper_{n}"] = Q[u.index(de[j])]
 
     points = {f"P{i + 1}": rS[i] for i in range(8)}
     points.update({f"A{j + 1}": rA[j] for j in range(4)})
     points.update({"B1": rB[0], "B2": rB[1], "C": rC})
     points.update({f"abs_{n}": r for n, r in zip(names, r_abs)})
-    return Element("battery", u, ud, h, hd, hdd, [P[k] for k in BATTERY_PARAMS], masses, V, Q, points)
+    return Element("battery", u, ud, h, hd, hdd, [P[k] for k in BATTERY_PARAMS], masses, V, Q, points, forces)
 
 
-VEHICLE_PARAMS = ("phi", "m_cab", "L_cab", "k_b", "g")
+VEHICLE_PARAMS = ("phi", "m_cab", "L_cab", "k_b", "g", "d_b", "d_theta")
 
 
 def vehicle() -> Element:
-    """The cabin pendulum on the cable element (X_a, X_b) it is on (local coordinates: 4).
+    """The cabin hanging from the grip on the cable element (X_a, X_b) it is on (local coordinates: 4).
 
-    Inputs: the shape-function values N_a(t), N_b(t) at the grip and the grip abscissa x_T(t).
+    Coordinates: the cable nodes X_a, X_b of the element under the grip and the cabin's
+    displacement (u_cab horizontal, w_cab vertical) from its reference position, the point
+    (L_cab + b0) below the undeflected grip point, b0 = m g / k_b (static equilibrium).
+    Inputs: the linear shape functions N_a(t), N_b(t) at the grip abscissa x_T(t) = x_1 + v_T t.
+
+    The grip is massless and the cabin is a point mass, so with the cabin's position as
+    coordinates the kinetic energy is 1/2 m |(u', w')|^2 (the uniform drift v_T e1 only adds a
+    total time derivative) and the mass matrix is constant: the element change at a node passage
+    moves only the attachment of the hanger, a potential term continuous in time. The paper's
+    coordinates follow from these by the point transformation
+
+        s = r_cab - r_T = (u, w) - (L_cab + b0) e_vert - (N_a X_a + N_b X_b) e2,
+        b = |s| - L_cab,  theta_cab = atan2(s . e_hor, -s . e_vert),
+
+    and the potential is V = 1/2 k_b b^2 - m g (L_cab + b) cos(theta_cab) (paper Eq. 4), which is
+    1/2 k_b (|s| - L_cab)^2 + m g s . e_vert. Suspension and pendulum damping act on b' and
+    theta_cab' through the dissipation function R = 1/2 d_b b'^2 + 1/2 d_theta theta_cab'^2.
     """
-    Xa, Xb, th, b = u = _syms("Xa Xb theta_cab b")
-    ud = _syms("Xa_d Xb_d theta_cab_d b_d")
-    w = _syms("Na Nb xT")
-    wd = _syms("Na_d Nb_d xT_d")
-    wdd = _syms("Na_dd Nb_dd xT_dd")
+    Xa, Xb, uc, wc = u = _syms("Xa Xb u_cab w_cab")
+    ud = _syms("Xa_d Xb_d u_cab_d w_cab_d")
+    w = _syms("Na Nb")
+    wd = _syms("Na_d Nb_d")
+    wdd = _syms("Na_dd Nb_dd")
     P = dict(zip(VEHICLE_PARAMS, _syms(VEHICLE_PARAMS)))
-    phi, m, L, kb, g = (P[k] for k in VEHICLE_PARAMS)
-    Na, Nb, xT = w
-    e1, e2 = sp.Matrix([1, 0]), sp.Matrix([0, 1])
+    phi, m, L, kb, g, db, dth = (P[k] for k in VEHICLE_PARAMS)
+    Na, Nb = w
+    e2 = sp.Matrix([0, 1])
     evert = sp.Matrix([sp.sin(phi), sp.cos(phi)])
     ehor = sp.Matrix([sp.cos(phi), -sp.sin(phi)])
-    n = sp.sin(th) * ehor - sp.cos(th) * evert  # along the hanger, downwards
-    rT = xT * e1 + (Na * Xa + Nb * Xb) * e2
-    rcab = rT + (L + b) * n
-    V = sp.Rational(1, 2) * kb * b**2 - m * g * (L + b) * sp.cos(th)
-    Q = sp.zeros(4, 1)  # vehicle damping is part of the diagonal structural damping
-    return Element("vehicle", u, ud, w, wd, wdd, [P[k] for k in VEHICLE_PARAMS], [(m, rcab)], V, Q,
-                   {"grip": rT, "cabin": rcab})
+    b0 = m * g / kb
+    rcab = uc * ehor + wc * evert
+    wT = Na * Xa + Nb * Xb
+    s = rcab - (L + b0) * evert - wT * e2
+    ell = sp.sqrt((s.T * s)[0])
+    V = sp.Rational(1, 2) * kb * (ell - L) ** 2 + m * g * (s.T * evert)[0]
+    # hanger rates through the chain rule (inputs included), then R = 1/2 d_b b'^2 + 1/2 d_theta theta'^2
+    sdot = s.jacobian(u) * sp.Matrix(ud) + s.jacobian(w) * sp.Matrix(wd)
+    sh, sv = (s.T * ehor)[0], (s.T * evert)[0]
+    shd, svd = (sdot.T * ehor)[0], (sdot.T * evert)[0]
+    bdot = (sh * shd + sv * svd) / ell
+    thdot = (sh * svd - shd * sv) / ell**2
+    R = sp.Rational(1, 2) * db * bdot**2 + sp.Rational(1, 2) * dth * thdot**2
+    Q = -sp.Matrix([sp.diff(R, v) for v in ud])
+    points = {"grip": wT * e2, "cabin": rcab}
+    return Element("vehicle", u, ud, w, wd, wdd, [P[k] for k in VEHICLE_PARAMS], [(m, rcab)], V, Q, points)
 
 
 ELEMENTS = {"battery": battery, "vehicle": vehicle}

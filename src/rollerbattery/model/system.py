@@ -23,7 +23,7 @@ from ..parameters import ABSORBER_NAMES, Parameters
 from . import beam as _beam
 from . import cable as _cable
 from .derive import generated
-from .elements import BATTERY_ANGLES, BATTERY_PARAMS
+from .elements import BATTERY_ANGLES, BATTERY_PARAMS, VEHICLE_PARAMS
 from .geometry import cable_nodes, roller_nodes
 
 POINTS: tuple[str, ...] = ("P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8", "A1", "A2", "A3", "A4", "B1", "B2", "C")
@@ -40,7 +40,7 @@ def dof_group(name: str) -> str:
         return "theta_B"
     if name == "theta_C":
         return "theta_C"
-    if name in ("theta_cab", "b"):
+    if name in ("u_cab", "w_cab"):
         return "vehicle"
     if name.startswith("X_"):
         return "cable"
@@ -90,7 +90,9 @@ class System:
     params : Parameters
         Nondimensional parameters; ``params.absorbers`` lists the installed absorbers.
     vehicle : bool
-        Include the cabin DOFs ``theta_cab`` and ``b`` (the paper's eigen-analyses omit them).
+        Include the cabin DOFs ``u_cab`` and ``w_cab`` (the cabin's horizontal and vertical
+        displacement; the paper's theta_cab and b follow from them, see
+        :func:`rollerbattery.model.elements.vehicle`). The paper's eigen-analyses omit them.
 
     Attributes
     ----------
@@ -108,7 +110,7 @@ class System:
         nl = params.beam.modes
         dofs = list(BATTERY_ANGLES)
         if vehicle:
-            dofs += ["theta_cab", "b"]
+            dofs += ["u_cab", "w_cab"]
         dofs += [f"X_{i + 1}" for i in range(1, n_nodes - 1)]
         dofs += [f"eta_{l}" for l in range(1, nl + 1)]
         dofs += [f"delta_{a}" for a in self.absorbers]
@@ -139,6 +141,7 @@ class System:
         self.A_battery = A
         self._A_idx, self._A_coef, self._A_cnt = _sparse_rows(A)
         self.p_battery = battery_parameter_vector(params)
+        self.p_vehicle = vehicle_parameter_vector(params)
 
         # linear continua: cable string and beam modes
         M_lin = np.zeros((self.n, self.n))
@@ -167,12 +170,7 @@ class System:
         c = {"theta_A": p.damping.theta_A, "theta_B": p.damping.theta_B, "theta_C": p.damping.theta_C,
              "cable": p.damping.cable, "beam": p.damping.beam, "absorbers": 0.0}
         d = np.array([2.0 * c.get(dof_group(n), 0.0) * Mdiag[i] for i, n in enumerate(self.dofs)])
-        if self.has_vehicle:
-            cab = p.cabin
-            d[self._ix["b"]] = 2 * cab.suspension_damping_ratio * np.sqrt(cab.suspension_stiffness * cab.mass)
-            d[self._ix["theta_cab"]] = (2 * cab.pendulum_damping_ratio * cab.mass * cab.arm_length**2
-                                        * np.sqrt(cab.gravity / cab.arm_length))
-        return d
+        return d  # the cabin's suspension and pendulum damping act through the vehicle element
 
     # -- linearization --------------------------------------------------------------------------
     def linearize(self) -> LinearSystem:
@@ -238,6 +236,21 @@ def _undamped(p: np.ndarray) -> np.ndarray:
     for n in ABSORBER_NAMES:
         q[BATTERY_PARAMS.index(f"c_{n}")] = 0.0
     return q
+
+
+def vehicle_parameter_vector(params: Parameters) -> np.ndarray:
+    """Flat runtime parameter vector of the vehicle element, in the order of ``VEHICLE_PARAMS``.
+
+    d_b = 2 zeta_b sqrt(k_b m_cab) and d_theta = 2 zeta_theta m_cab L_cab^2 sqrt(g/L_cab) turn the
+    paper's suspension and pendulum damping ratios into coefficients (MODEL_NOTES section 2.7).
+    """
+    cab, g = params.cabin, params.geometry
+    vals = {"phi": g.phi_R, "m_cab": cab.mass, "L_cab": cab.arm_length, "k_b": cab.suspension_stiffness,
+            "g": cab.gravity,
+            "d_b": 2 * cab.suspension_damping_ratio * np.sqrt(cab.suspension_stiffness * cab.mass),
+            "d_theta": 2 * cab.pendulum_damping_ratio * cab.mass * cab.arm_length**2
+            * np.sqrt(cab.gravity / cab.arm_length)}
+    return np.array([vals[k] for k in VEHICLE_PARAMS], dtype=float)
 
 
 def battery_parameter_vector(params: Parameters) -> np.ndarray:

@@ -1,0 +1,222 @@
+"""Template of the compiled transit kernels, appended verbatim to the generated module.
+
+Not imported directly: :mod:`rollerbattery.model.derive` appends this text to the generated
+element module, where ``battery_eval``, ``vehicle_eval``, ``battery_points``, ``battery_energy``
+and ``vehicle_energy`` are defined, so that numba can cache the compiled kernels on disk.
+All kernels take ``data`` = (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof,
+i_u, i_w, speed, grip_coefficients, arrival, K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c,
+Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt), built by :class:`rollerbattery.model.transit_equations.TransitEquations`.
+"""
+# ruff: noqa: F821  (element functions are globals of the generated module)
+import numba
+import numpy as np
+
+from rollerbattery.model.grip import separation
+
+
+@numba.njit(cache=True)
+def _vehicle_local(t, seg, q, qd, node_x, node_dof, iu, iw, speed):
+    xa, xb = node_x[seg], node_x[seg + 1]
+    he = xb - xa
+    xT = node_x[0] + speed * t
+    w = np.empty(2)
+    wd = np.empty(2)
+    w[0] = (xb - xT) / he
+    w[1] = (xT - xa) / he
+    wd[0] = -speed / he
+    wd[1] = speed / he
+    ia, ib = node_dof[seg], node_dof[seg + 1]
+    uv = np.zeros(4)
+    uvd = np.zeros(4)
+    if ia >= 0:
+        uv[0] = q[ia]
+        uvd[0] = qd[ia]
+    if ib >= 0:
+        uv[1] = q[ib]
+        uvd[1] = qd[ib]
+    uv[2] = q[iu]
+    uv[3] = q[iw]
+    uvd[2] = qd[iu]
+    uvd[3] = qd[iw]
+    return uv, uvd, w, wd, ia, ib
+
+
+@numba.njit(cache=True)
+def _gather(idx, coef, cnt, q):
+    u = np.zeros(idx.shape[0])
+    for k in range(idx.shape[0]):
+        s = 0.0
+        for m in range(cnt[k]):
+            s += coef[k, m] * q[idx[k, m]]
+        u[k] = s
+    return u
+
+
+@numba.njit(cache=True)
+def make_work(n, nu, nb):
+    """Scratch arrays of :func:`transit_accel` (allocated once per integration)."""
+    return (np.empty(8), np.empty(8), np.empty(8), np.empty(nu), np.empty(nu), np.empty((nu, nu)), np.empty(nu),
+            np.empty(n), np.empty((nb, nb)), np.empty(nb), np.empty(4), np.empty(4), np.empty(2), np.empty(2),
+            np.empty((4, 4)), np.empty(4), np.zeros(2))
+
+
+@numba.njit(cache=True)
+def transit_accel(t, seg, q, qd, qdd, data, work):
+    """q'' at time t on cable element seg (grip separations from Eqs. 1-2)."""
+    gc, arrival = data[10], data[11]
+    h, hd, hdd = work[0], work[1], work[2]
+    separation(t, gc, arrival, h, hd, hdd)
+    accel_given_h(t, seg, q, qd, qdd, data, work)
+
+
+@numba.njit(cache=True)
+def accel_given_h(t, seg, q, qd, qdd, data, work):
+    """q'' with the grip separations already in work[0:3] (h, h', h'')."""
+    (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
+     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt) = data
+    h, hd, hdd, u, ud, Mu, fu, F, Mb, x, uv, uvd, w, wd, Mv, fv, z2 = work
+    n = q.shape[0]
+    nu = A_idx.shape[0]
+    for k in range(nu):
+        s = 0.0
+        sd = 0.0
+        for m in range(A_cnt[k]):
+            s += A_coef[k, m] * q[A_idx[k, m]]
+            sd += A_coef[k, m] * qd[A_idx[k, m]]
+        u[k] = s
+        ud[k] = sd
+    battery_eval(u, ud, h, hd, hdd, pb, Mu, fu)
+    for i in range(n):
+        s = 0.0
+        for k in range(K_ptr[i], K_ptr[i + 1]):
+            s += K_val[k] * q[K_idx[k]]
+        F[i] = -s - D[i] * qd[i]
+    for a in range(nu):
+        for m in range(A_cnt[a]):
+            F[A_idx[a, m]] -= A_coef[a, m] * fu[a]
+    # vehicle on cable element seg
+    xa, xb = node_x[seg], node_x[seg + 1]
+    he = xb - xa
+    xT = node_x[0] + speed * t
+    w[0] = (xb - xT) / he
+    w[1] = (xT - xa) / he
+    wd[0] = -speed / he
+    wd[1] = speed / he
+    ia, ib = node_dof[seg], node_dof[seg + 1]
+    uv[0] = q[ia] if ia >= 0 else 0.0
+    uvd[0] = qd[ia] if ia >= 0 else 0.0
+    uv[1] = q[ib] if ib >= 0 else 0.0
+    uvd[1] = qd[ib] if ib >= 0 else 0.0
+    uv[2] = q[iu]
+    uv[3] = q[iw]
+    uvd[2] = qd[iu]
+    uvd[3] = qd[iw]
+    vehicle_eval(uv, uvd, w, wd, z2, pv, Mv, fv)
+    if ia >= 0:
+        F[ia] -= fv[0]
+    if ib >= 0:
+        F[ib] -= fv[1]
+    F[iu] -= fv[2]
+    F[iw] -= fv[3]
+    # battery block: M_b = (A^T M_u A)[b, b] + M_lin[b, b] (lower triangle), Cholesky
+    nb = bset.shape[0]
+    for i in range(nb):
+        for j in range(i + 1):
+            Mb[i, j] = Mlin_bb[i, j]
+    nl = bl_loc.shape[0]
+    for ka in range(nl):
+        a = bl_loc[ka]
+        for kb in range(nl):
+            b = bl_loc[kb]
+            mab = Mu[a, b]
+            if mab == 0.0:
+                continue
+            for ma in range(bl_cnt[ka]):
+                ja = bl_idx[ka, ma]
+                ca = bl_coef[ka, ma] * mab
+                for mb in range(bl_cnt[kb]):
+                    jb = bl_idx[kb, mb]
+                    if jb <= ja:
+                        Mb[ja, jb] += ca * bl_coef[kb, mb]
+    for i in range(nb):
+        x[i] = F[bset[i]]
+    _cholesky_solve(Mb, x)
+    for i in range(nb):
+        qdd[bset[i]] = x[i]
+    nc = cset.shape[0]
+    for i in range(nc):
+        s = 0.0
+        for j in range(nc):
+            s += Minv_c[i, j] * F[cset[j]]
+        qdd[cset[i]] = s
+
+
+@numba.njit(cache=True)
+def transit_points(t, q, qd, qdd, out, data):
+    pb, A_idx, A_coef, A_cnt = data[0], data[1], data[2], data[3]
+    gc, arrival = data[10], data[11]
+    h = np.empty(8)
+    hd = np.empty(8)
+    hdd = np.empty(8)
+    separation(t, gc, arrival, h, hd, hdd)
+    u = _gather(A_idx, A_coef, A_cnt, q)
+    ud = _gather(A_idx, A_coef, A_cnt, qd)
+    udd = _gather(A_idx, A_coef, A_cnt, qdd)
+    battery_points(u, ud, h, hd, hdd, pb, udd, out)
+
+
+@numba.njit(cache=True)
+def transit_energy(t, seg, q, qd, out, data):
+    (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
+     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt) = data
+    h = np.empty(8)
+    hd = np.empty(8)
+    hdd = np.empty(8)
+    separation(t, gc, arrival, h, hd, hdd)
+    u = _gather(A_idx, A_coef, A_cnt, q)
+    ud = _gather(A_idx, A_coef, A_cnt, qd)
+    Eb, Ltb, Pb, Tb, Vb = battery_energy(u, ud, h, hd, hdd, pb)
+    uv, uvd, w, wd, ia, ib = _vehicle_local(t, seg, q, qd, node_x, node_dof, iu, iw, speed)
+    Ev, Ltv, Pv, Tv, Vv = vehicle_energy(uv, uvd, w, wd, np.zeros(2), pv)
+    # linear continua: 1/2 q' M_lin q' is in neither element; M_lin = blocks used above
+    n = q.shape[0]
+    Elin = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(K_ptr[i], K_ptr[i + 1]):
+            s += K_val[k] * q[K_idx[k]]
+        Elin += 0.5 * q[i] * s
+    nb = bset.shape[0]
+    for i in range(nb):
+        for j in range(nb):
+            Elin += 0.5 * qd[bset[i]] * Mlin_bb[i, j] * qd[bset[j]]
+    out[0] = Eb + Ev + Elin
+    out[1] = Ltb + Ltv
+    out[2] = Pb + Pv
+
+
+@numba.njit(cache=True)
+def _cholesky_solve(A, b):
+    """Solve A x = b in place (x in b) for symmetric positive definite A (A is overwritten)."""
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        d = np.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * b[k]
+        b[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * b[k]
+        b[i] = s / A[i, i]

@@ -1,0 +1,254 @@
+"""The equations of motion of the transit, M(q) q'' = F(q, q', t), compiled for the integrators.
+
+Nothing here is mechanics: the element functions (mass matrix, forces, energies, point
+kinematics) come from :mod:`rollerbattery.model.derive`; this module only gathers the global
+DOFs into each element's local coordinates, scatters back, and solves for q''.
+
+The global mass matrix splits into two blocks with no inertial coupling:
+
+* the *battery block* (theta_*, eta_*, delta_*): the balancers, the beam modes (through
+  v_C = sum psi_l(1) eta_l) and the absorbers; it depends on the rotations and is factored by
+  Cholesky at every evaluation (18 x 18 with all absorbers);
+* the *cable block* (X_*, u_cab, w_cab): the string's consistent mass and the cabin's point
+  mass; it is constant (the cabin's coordinates are its own displacement, see
+  :func:`rollerbattery.model.elements.vehicle`), so its inverse is computed once.
+
+The block split is checked at construction against the element mass matrices evaluated at a
+random state (:meth:`TransitEquations.check_blocks`), so a change of the elements that couples
+the blocks is refused rather than silently mis-solved.
+
+Time enters through the grip separations h_i(t) (Eqs. 1-2) and through the cable element
+e under the grip, x_e <= x_T(t) = x_1 + v_T t < x_{e+1}. The element index is passed explicitly
+(``seg``) so that an integrator stepping exactly to node passages evaluates every stage of a
+step on the element of that step.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .derive import generated
+from .grip import GripLaw, separation
+
+__all__ = ["TransitEquations"]
+
+
+class TransitEquations:
+    """Compiled transit equations of one parameter set and speed.
+
+    Parameters
+    ----------
+    system : rollerbattery.model.system.System
+        Built with ``vehicle=True``.
+    speed : float, optional
+        Vehicle speed v_T (nondimensional); default ``params.transit.speed``.
+
+    Attributes
+    ----------
+    data : tuple
+        The arrays the compiled kernels take (see :func:`make_kernels`).
+    grip : GripLaw
+        Eqs. 1-2 for this speed.
+    breakpoints : ndarray
+        Sorted times in [0, duration] where the inputs change smoothness: node passages of the
+        grip and the starts/ends of the rise, plateau and fall under each roller.
+    segments : ndarray of int, shape (len(breakpoints) - 1,)
+        Cable element under the grip on each interval between breakpoints.
+    node_times : ndarray, shape (n_nodes,)
+        Passage times of the grip at the cable nodes.
+    """
+
+    def __init__(self, system, speed: float | None = None) -> None:
+        if not system.has_vehicle:
+            raise ValueError("TransitEquations needs System(params, vehicle=True)")
+        self.system = system
+        gen = generated()
+        self._gen = gen
+        p = system.params
+        self.grip = GripLaw.from_params(p, speed)
+        self.speed = self.grip.speed
+        n = system.n
+        ix = system._ix
+        nodes = system.nodes
+        self.node_times = (nodes - nodes[0]) / self.speed
+        node_dof = np.full(len(nodes), -1, dtype=np.int64)
+        for i in range(1, len(nodes) - 1):
+            node_dof[i] = ix[f"X_{i + 1}"]
+        self.node_dof = node_dof
+
+        # block split of the mass matrix
+        groups = [_group(d) for d in system.dofs]
+        bset = np.array([i for i, g in enumerate(groups) if g == "battery"], dtype=np.int64)
+        cset = np.array([i for i, g in enumerate(groups) if g == "cable"], dtype=np.int64)
+        g2b = np.full(n, -1, dtype=np.int64)
+        g2b[bset] = np.arange(len(bset))
+        pv = system.p_vehicle
+        Mv = np.zeros((4, 4))
+        gen.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), pv, Mv, np.zeros(4))
+        M_c = system.M_lin[np.ix_(cset, cset)].copy()
+        iu, iw = ix["u_cab"], ix["w_cab"]
+        for a, ia in ((2, iu), (3, iw)):
+            for b, ib in ((2, iu), (3, iw)):
+                M_c[np.searchsorted(cset, ia), np.searchsorted(cset, ib)] += Mv[a, b]
+        self.Minv_c = np.linalg.inv(M_c)
+        self.bset, self.cset, self.g2b = bset, cset, g2b
+        self.Mlin_bb = system.M_lin[np.ix_(bset, bset)].copy()
+        Kl = system.K_lin
+        nz = [np.nonzero(Kl[i])[0] for i in range(n)]
+        self.K_ptr = np.concatenate([[0], np.cumsum([len(z) for z in nz])]).astype(np.int64)
+        self.K_idx = np.concatenate(nz).astype(np.int64)
+        self.K_val = np.concatenate([Kl[i, z] for i, z in enumerate(nz)])
+        # battery-block gather restricted to the local coordinates with inertia
+        Mu = np.empty((len(gen.BATTERY_COORDS),) * 2)
+        rng = np.random.default_rng(1)
+        uu = rng.normal(scale=0.05, size=Mu.shape[0])
+        gen.battery_eval(uu, uu, np.zeros(8), np.zeros(8), np.zeros(8), system.p_battery, Mu, np.empty(Mu.shape[0]))
+        Mu_full = np.abs(Mu) + np.abs(gen.battery_linear(system.p_battery)[0])
+        loc = [a for a in range(Mu.shape[0]) if Mu_full[a].any()]
+        width = max(int(system._A_cnt.max()), 1)
+        bl_idx = np.zeros((len(loc), width), dtype=np.int64)
+        bl_coef = np.zeros((len(loc), width))
+        bl_cnt = np.zeros(len(loc), dtype=np.int64)
+        for k, a in enumerate(loc):
+            for mm in range(system._A_cnt[a]):
+                jb = g2b[system._A_idx[a, mm]]
+                if jb >= 0:
+                    bl_idx[k, bl_cnt[k]] = jb
+                    bl_coef[k, bl_cnt[k]] = system._A_coef[a, mm]
+                    bl_cnt[k] += 1
+        self.data = (system.p_battery, system._A_idx, system._A_coef, system._A_cnt, pv, nodes.astype(float),
+                     node_dof, np.int64(iu), np.int64(iw), float(self.speed), self.grip.coefficients(),
+                     self.grip.arrival.copy(), self.K_ptr, self.K_idx, self.K_val, system.D.copy(), bset, cset,
+                     g2b, self.Minv_c, self.Mlin_bb, np.array(loc, dtype=np.int64), bl_idx, bl_coef, bl_cnt)
+        self.work_shape = (n, len(gen.BATTERY_COORDS), len(bset))
+        g = self.grip
+        bp = [0.0, g.duration]
+        bp += list(self.node_times)
+        for a in g.arrival:
+            bp += [a, a + g.tau1, a + g.tau3, a + g.tauf]
+        bp = np.unique(np.clip(np.array(bp), 0.0, g.duration))
+        # node passages and roller arrivals coincide (the rollers sit on nodes): merge near-equal times
+        keep = np.concatenate([[True], np.diff(bp) > 1e-9 * (1.0 + g.duration)])
+        bp = bp[keep]
+        bp[-1] = g.duration
+        self.breakpoints = bp
+        self.segments = np.array([self.segment(0.5 * (a + b)) for a, b in zip(bp[:-1], bp[1:])], dtype=np.int64)
+        self.check_blocks()
+
+    # -- checks and conveniences (Python level) ------------------------------------------------
+    def check_blocks(self, seed: int = 0) -> None:
+        """Refuse a model whose mass matrix couples the battery and cable blocks."""
+        sysm = self.system
+        rng = np.random.default_rng(seed)
+        u = rng.normal(scale=0.05, size=len(self._gen.BATTERY_COORDS))
+        Mu = np.empty((u.size, u.size))
+        self._gen.battery_eval(u, u, np.zeros(8), np.zeros(8), np.zeros(8), sysm.p_battery, Mu, np.empty(u.size))
+        M = sysm.A_battery.T @ Mu @ sysm.A_battery
+        if np.abs(M[np.ix_(self.cset, self.bset)]).max(initial=0.0) > 0 or \
+                np.abs(M[np.ix_(self.cset, self.cset)]).max(initial=0.0) > 0:
+            raise RuntimeError("battery element has inertia on cable/cabin DOFs: block solve invalid")
+        Mv = np.empty((4, 4))
+        v = rng.normal(scale=0.05, size=4)
+        self._gen.vehicle_eval(v, v, np.array([0.3, 0.7]), np.array([-0.2, 0.2]), np.zeros(2), sysm.p_vehicle, Mv,
+                               np.empty(4))
+        M0 = np.zeros((4, 4))
+        self._gen.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), sysm.p_vehicle, M0,
+                               np.empty(4))
+        if not np.array_equal(Mv, M0) or np.abs(Mv[:2]).max() > 0:
+            raise RuntimeError("vehicle mass matrix is not constant on the cabin DOFs: block solve invalid")
+
+    def segment(self, t: float) -> int:
+        """Index e of the cable element under the grip at time t (0-based, clipped to the span)."""
+        e = int(np.searchsorted(self.node_times, t, side="right")) - 1
+        return min(max(e, 0), len(self.node_times) - 2)
+
+    def accel(self, t: float, q: np.ndarray, qd: np.ndarray, seg: int | None = None) -> np.ndarray:
+        """q'' of the transit at time t, shape (n,)."""
+        out = np.empty(self.system.n)
+        kernels()[0](t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
+        return out
+
+    def work(self) -> tuple:
+        """Fresh scratch arrays for the compiled kernels."""
+        return self._gen.make_work(*self.work_shape)
+
+    def grip_influence(self) -> np.ndarray:
+        """G_h, shape (n, 8): q'' at rest per unit grip separation h_i (q'' = G_h h exactly at rest).
+
+        At q = q' = 0 the contact springs are the only loaded elements and their force is linear
+        in h, so this is exact; the exponential integrator integrates G_h h(t) analytically.
+        """
+        n = self.system.n
+        k = self._gen.accel_given_h
+        G = np.zeros((n, 8))
+        q0 = np.zeros(n)
+        t = 0.5 * (self.node_times[0] + self.node_times[1])
+        for i in range(8):
+            work = self.work()
+            work[0][:] = 0.0
+            work[1][:] = 0.0
+            work[2][:] = 0.0
+            work[0][i] = 1.0
+            out = np.empty(n)
+            k(t, 0, q0, q0, out, self.data, work)
+            G[:, i] = out
+        work = self.work()
+        for a in work[:3]:
+            a[:] = 0.0
+        out = np.empty(n)
+        k(t, 0, q0, q0, out, self.data, work)
+        if np.abs(out).max() > 1e-14:
+            raise RuntimeError("the unloaded model is not at rest: reference state inconsistent")
+        return G
+
+    def rhs(self):
+        """y' = g(t, y) with y = [q, q'] (plain Python callable, for reference integrators)."""
+        n = self.system.n
+        k = kernels()[0]
+        data = self.data
+        work = self.work()
+
+        def g(t: float, y: np.ndarray) -> np.ndarray:
+            out = np.empty(2 * n)
+            out[:n] = y[n:]
+            k(t, self.segment(t), y[:n], y[n:], out[n:], data, work)
+            return out
+
+        return g
+
+    def energy(self, t: float, q: np.ndarray, qd: np.ndarray, seg: int | None = None) -> np.ndarray:
+        """[E, L_t, P_nc] of the whole system at time t (energy, explicit dL/dt, nonconservative power).
+
+        dE/dt = -L_t + P_nc - sum_m d_m q'_m^2 holds along every motion (the test of the transit
+        integrator integrates it).
+        """
+        out = np.empty(3)
+        kernels()[2](t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
+        return out
+
+    def points(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Positions, velocities, accelerations of the battery's named points, shape (n_points, 3, 2)."""
+        out = np.empty((len(self._gen.BATTERY_POINTS), 3, 2))
+        kernels()[1](t, q, qd, qdd, out, self.data)
+        return out
+
+
+def _group(dof: str) -> str:
+    return "cable" if dof.startswith("X_") or dof in ("u_cab", "w_cab") else "battery"
+
+
+def make_kernels(gen):
+    """The compiled (accel, points, energy) kernels of a generated module ``gen``."""
+    return gen.transit_accel, gen.transit_points, gen.transit_energy
+
+
+_KERNELS: tuple | None = None
+
+
+def kernels() -> tuple:
+    """The compiled (accel, points, energy) kernels (compiled on first use)."""
+    global _KERNELS
+    if _KERNELS is None:
+        _KERNELS = make_kernels(generated())
+    return _KERNELS

@@ -1,0 +1,1 @@
+"""Vehicle transit: compiled nonlinear time integration, results and batches of designs."""

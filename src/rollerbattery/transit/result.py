@@ -1,0 +1,265 @@
+"""The recorded transit: accelerations at the 15 points, absorber strokes and forces, Gamma (Eq. 9).
+
+Accelerations are the acceleration vectors of the points (sheave centres for P_i) in the battery
+frame (e1, e2) and their magnitudes |a|. Mean(|a|) is the time average of |a| over the transit
+window [0, T], Max(|a|) its largest sample (the paper's Tables 7-8); Gamma (Eq. 9) is the time
+integral of |a_C| + |a_B1| + |a_B2| + |a_A1| + ... + |a_A4| over the window (trapezoidal rule
+on the samples).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..model.system import POINTS
+from ..parameters import ABSORBER_NAMES
+from .integrator import compiled
+from .simulate import Prepared, status_message
+
+GAMMA_POINTS: tuple[str, ...] = ("C", "B1", "B2", "A1", "A2", "A3", "A4")
+"""Points entering Gamma of Eq. 9 (the sheaves P_i are excluded)."""
+
+
+def point_accelerations(prep: Prepared, y: np.ndarray, a: np.ndarray, data: tuple | None = None) -> np.ndarray:
+    """Acceleration vectors of the 15 output points, shape (n_samples, 15, 2) (e1, e2 components).
+
+    Parameters
+    ----------
+    prep : Prepared
+        The prepared transit.
+    y, a : ndarray
+        Samples of the state [q, q'] (n_samples, 2n) and of q'' (n_samples, n).
+    data : tuple, optional
+        Kernel data (default ``prep.equations.data``; a batch passes each member's).
+    """
+    eq = prep.equations
+    names = eq._gen.BATTERY_POINTS
+    pts = np.empty((len(prep.t_out), len(names), 3, 2))
+    compiled().sample_points(prep.t_out, y, a, eq.data if data is None else data, len(names), pts)
+    idx = [names.index(p) for p in POINTS]
+    return pts[:, idx, 2, :]
+
+
+def metrics(t: np.ndarray, amag: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Mean(|a|), Max(|a|) per point and Gamma from magnitudes ``amag`` (n_samples, 15)."""
+    T = t[-1] - t[0]
+    integ = np.trapezoid(amag, t, axis=0)
+    gi = [POINTS.index(p) for p in GAMMA_POINTS]
+    return integ / T, amag.max(axis=0), float(integ[gi].sum())
+
+
+@dataclass
+class TransitResult:
+    """Outcome of :func:`~rollerbattery.transit.simulate.simulate_transit`.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_samples,)
+    acceleration : ndarray, shape (n_samples, 15, 2)
+        Acceleration vectors of P1..P8, A1..A4, B1, B2, C (battery frame e1, e2).
+    q : ndarray, shape (n_samples, n)
+        Generalized coordinates (names in ``dofs``).
+    dofs : tuple of str
+    absorbers : tuple of str
+        Installed absorbers.
+    stroke, spring_force, damper_force : ndarray, shape (n_samples, n_absorbers)
+        Absorber strokes delta and the spring and damper forces on the absorber masses.
+    theta_cab, b : ndarray, shape (n_samples,)
+        The cabin's swing angle and suspension elongation (paper's coordinates).
+    h : ndarray, shape (n_samples, 8)
+        Grip separations h_i(t) (Eqs. 1-2).
+    mean, max : ndarray, shape (15,)
+        Mean(|a|) and Max(|a|) per point (Tables 7-8).
+    gamma : float
+        Eq. 9.
+    status : int
+        0 for success (see :data:`rollerbattery.transit.integrator.STATUS`).
+    message : str
+    speed : float
+    counts : dict
+        Work counts ``nfev``, ``n_accepted``, ``n_rejected``.
+    timing : dict
+        Wall times (s) of preparation and integration.
+    solver : dict
+        The solver settings.
+    """
+
+    time: np.ndarray
+    acceleration: np.ndarray
+    q: np.ndarray
+    dofs: tuple[str, ...]
+    absorbers: tuple[str, ...]
+    stroke: np.ndarray
+    spring_force: np.ndarray
+    damper_force: np.ndarray
+    theta_cab: np.ndarray
+    b: np.ndarray
+    h: np.ndarray
+    mean: np.ndarray
+    max: np.ndarray
+    gamma: float
+    status: int
+    message: str
+    speed: float
+    counts: dict = field(default_factory=dict)
+    timing: dict = field(default_factory=dict)
+    solver: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_samples(cls, prep: Prepared, y: np.ndarray, a: np.ndarray, status: int, t_reached: float,
+                     counts: dict, timing: dict | None = None) -> "TransitResult":
+        """Assemble the result from the integrator's samples.
+
+        Parameters
+        ----------
+        prep : Prepared
+            The prepared transit.
+        y, a : ndarray
+            State and q'' samples from :func:`~rollerbattery.transit.simulate.run`.
+        status : int
+            Integrator status.
+        t_reached : float
+            Time reached.
+        counts : dict
+            Work counts.
+        timing : dict, optional
+            Wall times.
+        """
+        eq = prep.equations
+        sysm = eq.system
+        n = sysm.n
+        t = prep.t_out
+        acc = point_accelerations(prep, y, a)
+        amag = np.linalg.norm(acc, axis=-1)
+        ok = np.isfinite(amag).all(axis=1)
+        if ok.any():
+            mean, mx, gamma = metrics(t[ok], amag[ok])
+        else:
+            mean = mx = np.full(len(POINTS), np.nan)
+            gamma = float("nan")
+        if status != 0:
+            gamma = float("nan")
+        gen = eq._gen
+        forces = np.empty((len(t), len(gen.BATTERY_FORCES)))
+        compiled().sample_forces(np.nan_to_num(y), eq.data, forces)
+        ab = sysm.absorbers
+        stroke = np.stack([y[:, sysm.index(f"delta_{x}")] for x in ab], axis=1) if ab else np.zeros((len(t), 0))
+        spring = np.stack([forces[:, gen.BATTERY_FORCES.index(f"spring_{x}")] for x in ab], axis=1) if ab \
+            else np.zeros((len(t), 0))
+        damper = np.stack([forces[:, gen.BATTERY_FORCES.index(f"damper_{x}")] for x in ab], axis=1) if ab \
+            else np.zeros((len(t), 0))
+        th, bb = _cabin_coordinates(eq, t, y[:, :n])
+        h = eq.grip(t)[0]
+        s = prep.solver
+        return cls(time=t, acceleration=acc, q=y[:, :n].copy(), dofs=sysm.dofs, absorbers=ab, stroke=stroke,
+                   spring_force=spring, damper_force=damper, theta_cab=th, b=bb, h=h, mean=mean, max=mx,
+                   gamma=gamma, status=status, message=status_message(status, t_reached), speed=float(eq.speed),
+                   counts=counts, timing=timing or {},
+                   solver={"method": s.method, "rtol": s.rtol, "atol": s.atol, "sample_rate": s.sample_rate,
+                           "max_step": s.max_step, "subdivisions": s.subdivisions})
+
+    # -- views ------------------------------------------------------------------------------------
+    @property
+    def ok(self) -> bool:
+        """True when the integration reached the end of the window."""
+        return self.status == 0
+
+    @property
+    def acceleration_magnitude(self) -> np.ndarray:
+        """|a| of the 15 points, shape (n_samples, 15)."""
+        return np.linalg.norm(self.acceleration, axis=-1)
+
+    def table(self) -> dict[str, dict[str, float]]:
+        """{point: {"mean": Mean(|a|), "max": Max(|a|)}} for the 15 points."""
+        return {p: {"mean": float(self.mean[k]), "max": float(self.max[k])} for k, p in enumerate(POINTS)}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data summary (no time histories), JSON-ready."""
+        return {"points": self.table(), "gamma": self.gamma, "status": self.status, "message": self.message,
+                "speed": self.speed, "absorbers": list(self.absorbers), "counts": self.counts,
+                "timing": self.timing, "solver": self.solver}
+
+    def to_dataset(self):
+        """The time histories as an xarray Dataset (coords ``time``, ``point``, ``absorber``, ...)."""
+        import xarray as xr
+
+        ds = xr.Dataset(
+            {
+                "acceleration": (("time", "point", "component"), self.acceleration),
+                "acceleration_magnitude": (("time", "point"), self.acceleration_magnitude),
+                "q": (("time", "dof"), self.q),
+                "stroke": (("time", "absorber"), self.stroke),
+                "spring_force": (("time", "absorber"), self.spring_force),
+                "damper_force": (("time", "absorber"), self.damper_force),
+                "theta_cab": (("time",), self.theta_cab),
+                "b": (("time",), self.b),
+                "h": (("time", "roller"), self.h),
+                "mean_abs_acceleration": (("point",), self.mean),
+                "max_abs_acceleration": (("point",), self.max),
+            },
+            coords={"time": self.time, "point": list(POINTS), "component": ["e1", "e2"],
+                    "absorber": list(self.absorbers), "dof": list(self.dofs),
+                    "roller": [f"P{i}" for i in range(1, 9)]},
+            attrs={"gamma": self.gamma, "status": self.status, "message": self.message, "speed": self.speed,
+                   **{f"solver_{k}": v for k, v in self.solver.items()},
+                   **{f"count_{k}": v for k, v in self.counts.items()},
+                   "units": "nondimensional (lengths L_b, time 1/omega_c)"},
+        )
+        ds["acceleration"].attrs["long_name"] = "acceleration vector in the battery frame (e1, e2)"
+        ds["stroke"].attrs["long_name"] = "absorber stroke delta"
+        return ds
+
+    def to_netcdf(self, path) -> None:
+        """Write :meth:`to_dataset` to a netCDF file."""
+        self.to_dataset().to_netcdf(path)
+
+    def plot(self, kind: str = "acceleration", points=None, reference: "TransitResult | None" = None, path=None):
+        """Accelerations (paper Figs. 16-18) or absorber cycles (Figs. 19-21).
+
+        Parameters
+        ----------
+        kind : {"acceleration", "cycles"}
+            What to draw.
+        points : sequence of str, optional
+            Points (``acceleration``) or absorbers (``cycles``) to draw (default: all).
+        reference : TransitResult, optional
+            Drawn in grey behind (e.g. the uncontrolled transit).
+        path : str or Path, optional
+            Save the figure there.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from .plotting import plot_transit
+
+        return plot_transit(self, kind, points, reference, path)
+
+
+def _cabin_coordinates(eq, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """theta_cab and b of the paper from the cabin's displacement and the grip point."""
+    p = eq.system.params
+    cab, phi = p.cabin, p.geometry.phi_R
+    evert = np.array([np.sin(phi), np.cos(phi)])
+    ehor = np.array([np.cos(phi), -np.sin(phi)])
+    b0 = cab.mass * cab.gravity / cab.suspension_stiffness
+    sysm = eq.system
+    iu, iw = sysm.index("u_cab"), sysm.index("w_cab")
+    nodes = sysm.nodes
+    xT = nodes[0] + eq.speed * t
+    wT = np.zeros(len(t))
+    for j, tt in enumerate(t):
+        e = eq.segment(tt)
+        Na = (nodes[e + 1] - xT[j]) / (nodes[e + 1] - nodes[e])
+        ia, ib = eq.node_dof[e], eq.node_dof[e + 1]
+        wT[j] = (Na * q[j, ia] if ia >= 0 else 0.0) + ((1 - Na) * q[j, ib] if ib >= 0 else 0.0)
+    s = q[:, [iu]] * ehor + q[:, [iw]] * evert - (cab.arm_length + b0) * evert - wT[:, None] * np.array([0.0, 1.0])
+    ell = np.linalg.norm(s, axis=1)
+    theta = np.arctan2(s @ ehor, -(s @ evert))
+    return theta, ell - cab.arm_length
+
+
+ABSORBERS = ABSORBER_NAMES
