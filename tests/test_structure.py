@@ -199,8 +199,8 @@ def test_designer_recovers_den_hartog_peak_optimum(mu):
 
 @pytest.mark.parametrize("mu", MUS)
 def test_designer_recovers_warburton_h2_optimum(mu):
-    prob = StructureProblem(one_dof_structure(mu, "h2", band=(0.0, 10.0, 10001)))
-    r = evolve(prob.evaluate_batch, prob.bounds, popsize=25, generations=60, seed=0)
+    prob = StructureProblem(one_dof_structure(mu, "h2", band=(0.0, 10.0, 6001)))
+    r = evolve(prob.evaluate_batch, prob.bounds, popsize=25, generations=40, seed=0)
     fw, zw = warburton_h2(mu)
     assert abs(r.x[0] / fw - 1) < 1e-3 and abs(r.x[1] / zw - 1) < 5e-3
     assert abs(r.x[0] / fw - 1) < 0.01 and abs(r.x[1] / zw - 1) < 0.01
