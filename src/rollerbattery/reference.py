@@ -48,3 +48,29 @@ def modal_table(absorbers: str) -> dict[str, np.ndarray] | None:
     cols = t["columns"]
     return {"table": key, "f": rows[:, cols.index("f")], "zeta": rows[:, cols.index("zeta_pct")] / 100.0,
             "M": rows[:, cols.index("M")], "K": rows[:, cols.index("K")]}
+
+
+TRANSIT_COLUMNS = {"none": "uncontrolled", "paper-linear-nonsym": "linear", "paper-nonlinear": "nonlinear"}
+"""Which column of Tables 7-8 belongs to each absorber configuration (v_T = 0.025)."""
+
+
+def transit_table(absorbers: str) -> dict[str, Any] | None:
+    """Paper Mean(|a|) (Table 7) and Max(|a|) (Table 8) at v_T = 0.025 for an absorber configuration.
+
+    Parameters
+    ----------
+    absorbers : str
+        ``"none"``, ``"paper-linear-nonsym"`` or ``"paper-nonlinear"`` (keys of
+        :data:`TRANSIT_COLUMNS`).
+
+    Returns
+    -------
+    dict or None
+        ``points`` (names), ``mean`` and ``max`` arrays, ``column``; None if the paper has none.
+    """
+    col = TRANSIT_COLUMNS.get(absorbers)
+    if col is None:
+        return None
+    t7, t8 = tables()["table7_mean_abs_acceleration_v0025"], tables()["table8_peak_abs_acceleration_v0025"]
+    return {"points": list(t8["points"]), "mean": np.array(t7[col], dtype=float),
+            "max": np.array(t8[col], dtype=float), "column": col, "speed": 0.025}

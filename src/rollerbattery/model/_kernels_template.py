@@ -220,3 +220,28 @@ def _cholesky_solve(A, b):
         for k in range(i + 1, n):
             s -= A[k, i] * b[k]
         b[i] = s / A[i, i]
+
+
+@numba.njit(cache=True)
+def transit_jacobian(t, seg, eps, data, work, J):
+    """Central-difference Jacobian of q'' at rest: J (n, 2n) = [d q''/d q, d q''/d q']."""
+    n = J.shape[0]
+    q = np.zeros(n)
+    qd = np.zeros(n)
+    ap = np.empty(n)
+    am = np.empty(n)
+    for j in range(n):
+        q[j] = eps
+        transit_accel(t, seg, q, qd, ap, data, work)
+        q[j] = -eps
+        transit_accel(t, seg, q, qd, am, data, work)
+        q[j] = 0.0
+        for i in range(n):
+            J[i, j] = (ap[i] - am[i]) / (2.0 * eps)
+        qd[j] = eps
+        transit_accel(t, seg, q, qd, ap, data, work)
+        qd[j] = -eps
+        transit_accel(t, seg, q, qd, am, data, work)
+        qd[j] = 0.0
+        for i in range(n):
+            J[i, n + j] = (ap[i] - am[i]) / (2.0 * eps)

@@ -694,3 +694,63 @@ def sample_forces(y_out, data, out):
             ud[k] = sd
         battery_forces(u, ud, z, z, z, pb, buf)
         out[j] = buf
+
+
+@numba.njit(cache=True)
+def _member_metrics(t_out, y_out, a_out, data, n_points, idx15, gamma_mask, mean, mx):
+    """Mean(|a|), Max(|a|) of the 15 output points and Gamma of one transit."""
+    m = y_out.shape[1]
+    n = m // 2
+    buf = np.empty((n_points, 3, 2))
+    npo = idx15.shape[0]
+    prev = np.zeros(npo)
+    integ = np.zeros(npo)
+    for k in range(npo):
+        mx[k] = 0.0
+    for j in range(t_out.shape[0]):
+        transit_points(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data)
+        for k in range(npo):
+            ax = buf[idx15[k], 2, 0]
+            ay = buf[idx15[k], 2, 1]
+            am = math.sqrt(ax * ax + ay * ay)
+            if am > mx[k] or not (am == am):
+                mx[k] = am
+            if j > 0:
+                integ[k] += 0.5 * (am + prev[k]) * (t_out[j] - t_out[j - 1])
+            prev[k] = am
+    T = t_out[-1] - t_out[0]
+    g = 0.0
+    for k in range(npo):
+        mean[k] = integ[k] / T
+        if gamma_mask[k]:
+            g += integ[k]
+    return g
+
+
+@numba.njit(cache=True, nogil=True)
+def etd4_member(pb, t_end, breakpoints, seg, opi, rtol, atol, h_max, max_steps, ymax, t_out, data, n_points, idx15,
+                gamma_mask, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all, wgt_all, Gh, WhR_all, WhI_all, mean, mx):
+    """One member of a batch: the transit with battery parameters ``pb`` (``data`` with ``pb`` in
+    place of its first entry) from rest, reduced to Gamma and Mean/Max(|a|) of the 15 points.
+
+    Compiled without the GIL, so a thread pool runs members in parallel. Returns
+    (gamma, status, nfev, t_reached); a failed member gets Gamma = NaN and its status.
+    """
+    m = atol.shape[0]
+    n = m // 2
+    di = (pb,) + data[1:]
+    work = make_work(n, data[1].shape[0], data[16].shape[0])
+    y_out = np.empty((t_out.shape[0], m))
+    a_out = np.empty((t_out.shape[0], n))
+    y0 = np.zeros(m)
+    st, t, nf, na, nr = etd4(y0, 0.0, t_end, breakpoints, seg, opi, rtol, atol, 1e-2, h_max, max_steps, ymax,
+                             t_out, y_out, a_out, di, work, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all,
+                             wgt_all, Gh, WhR_all, WhI_all)
+    if st == 0:
+        g = _member_metrics(t_out, y_out, a_out, di, n_points, idx15, gamma_mask, mean, mx)
+    else:
+        g = np.nan
+        for k in range(idx15.shape[0]):
+            mean[k] = np.nan
+            mx[k] = np.nan
+    return g, st, nf, t

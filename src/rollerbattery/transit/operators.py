@@ -115,17 +115,14 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     nt = equations.node_times
     ne = len(nt) - 1
     lams, Vrs, Vis, Wrs, Wis, Js, wgts, conds = [], [], [], [], [], [], [], []
-    q0 = np.zeros(n)
+    gen = equations._gen
+    work = equations.work()
     if subdivisions < 1:
         raise ValueError(f"subdivisions = {subdivisions}: must be >= 1")
     items = [(e, nt[e] + (j + 0.5) * (nt[e + 1] - nt[e]) / subdivisions) for e in range(ne) for j in range(subdivisions)]
     for e, t in items:
         J = np.zeros((n, m))
-        for j in range(n):
-            dq = np.zeros(n)
-            dq[j] = eps
-            J[:, j] = (equations.accel(t, dq, q0, seg=e) - equations.accel(t, -dq, q0, seg=e)) / (2 * eps)
-            J[:, n + j] = (equations.accel(t, q0, dq, seg=e) - equations.accel(t, q0, -dq, seg=e)) / (2 * eps)
+        gen.transit_jacobian(t, e, eps, equations.data, work, J)
         A = np.zeros((m, m))
         A[:n, n:] = np.eye(n)
         A[n:] = J

@@ -1,0 +1,258 @@
+"""Many absorber designs on one transit, in parallel: the hot path of the nonlinear design.
+
+A :class:`TransitBatch` prepares the model, the speed, the solver and the exponential operators
+once; :meth:`TransitBatch.evaluate` then integrates a whole population of absorber tunings in
+parallel threads (numba ``prange``; ``threads`` caps them) and returns per-member Gamma, Mean
+and Max(|a|) of the 15 points, a status code and a message. A member that diverges or whose
+step size collapses is reported in its status, never raised, and its Gamma is NaN.
+
+A design is a row of five numbers per tuned absorber, in the order of :data:`DESIGN_FIELDS`
+(f, zeta, xi_k, xi_d, x), the absorbers in the order of ``TransitBatch.absorbers``; the masses
+stay those of the parameters (paper: Table 2).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..model.elements import BATTERY_PARAMS
+from ..model.system import POINTS
+from ..parameters import Absorber, Parameters
+from .integrator import STATUS, compiled
+from .operators import ModalOperators
+from .result import GAMMA_POINTS
+from .simulate import Prepared, Solver, _cached_operators, prepare
+
+__all__ = ["TransitBatch", "BatchResult", "DESIGN_FIELDS", "STATUS_INVALID"]
+
+DESIGN_FIELDS: tuple[str, ...] = ("f", "zeta", "xi_k", "xi_d", "x")
+"""The five tuning parameters of one absorber in a design row."""
+
+STATUS_INVALID = 4
+"""Status of a member whose parameters are outside their allowed ranges (not integrated)."""
+
+_RANGES = {"f": (0.0, 100.0, False), "zeta": (0.0, 10.0, True), "xi_k": (-1.0, 1.0, False),
+           "xi_d": (-1.0, 1.0, False), "x": (0.0, 100.0, False)}
+
+
+@dataclass
+class BatchResult:
+    """Per-member outcome of :meth:`TransitBatch.evaluate`.
+
+    Attributes
+    ----------
+    gamma : ndarray, shape (N,)
+        Eq. 9 (NaN for a failed member).
+    mean, max : ndarray, shape (N, 15)
+        Mean(|a|) and Max(|a|) of P1..P8, A1..A4, B1, B2, C.
+    status : ndarray of int, shape (N,)
+        0 success; 1-3 integrator failures (:data:`~rollerbattery.transit.integrator.STATUS`);
+        4 parameters out of range.
+    messages : list of str
+        Human-readable status per member.
+    nfev : ndarray of int, shape (N,)
+        Right-hand-side evaluations per member.
+    wall_s : float
+        Wall time of the batch.
+    """
+
+    gamma: np.ndarray
+    mean: np.ndarray
+    max: np.ndarray
+    status: np.ndarray
+    messages: list[str]
+    nfev: np.ndarray
+    wall_s: float
+    points: tuple[str, ...] = field(default=POINTS)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (lists), JSON-ready."""
+        return {"gamma": [None if not math.isfinite(g) else float(g) for g in self.gamma],
+                "status": self.status.tolist(), "messages": list(self.messages), "nfev": self.nfev.tolist(),
+                "wall_s": self.wall_s, "points": list(self.points),
+                "max": np.where(np.isfinite(self.max), self.max, np.nan).tolist(),
+                "mean": np.where(np.isfinite(self.mean), self.mean, np.nan).tolist()}
+
+
+class TransitBatch:
+    """Evaluate absorber designs on the transit of one parameter set, speed and solver.
+
+    Parameters
+    ----------
+    params : Parameters
+        Model parameters; its installed absorbers (``params.absorbers``) are the ones tuned,
+        with their masses.
+    speed : float, optional
+        Vehicle speed v_T (default ``params.transit.speed``).
+    solver : Solver, optional
+        Must use ``method="etd4"`` (the batch kernel is the exponential integrator).
+    reference : Parameters, optional
+        Parameters whose linearization gives the exponential operators (default ``params``):
+        any reference gives the same answer to the tolerance; one close to the designs gives
+        longer steps.
+    operators : ModalOperators, optional
+        Ready-made operators (overrides ``reference``).
+    """
+
+    def __init__(self, params: Parameters, speed: float | None = None, solver: Solver | None = None,
+                 reference: Parameters | None = None, operators: ModalOperators | None = None) -> None:
+        solver = solver or Solver()
+        if solver.method != "etd4":
+            raise ValueError(f"TransitBatch needs solver method 'etd4', got {solver.method!r}")
+        ref = reference if reference is not None else params
+        if set(ref.absorbers) != set(params.absorbers):
+            raise ValueError("reference parameters must install the same absorbers as params")
+        if operators is None:
+            operators = _cached_operators(ref.model_dump_json(), float(speed or params.transit.speed),
+                                          solver.subdivisions)
+        self.params = params
+        self.solver = solver
+        self.prep: Prepared = prepare(params, speed, solver, operators)
+        self.absorbers: tuple[str, ...] = self.prep.system.absorbers
+        self._base = self.prep.system.p_battery.copy()
+        gen = self.prep.equations._gen
+        self._idx15 = np.array([gen.BATTERY_POINTS.index(p) for p in POINTS], dtype=np.int64)
+        self._gmask = np.array([p in GAMMA_POINTS for p in POINTS], dtype=np.bool_)
+        self._npts = len(gen.BATTERY_POINTS)
+
+    # -- designs ------------------------------------------------------------------------------------
+    @property
+    def n_parameters(self) -> int:
+        """Length of a design row (5 per tuned absorber)."""
+        return len(DESIGN_FIELDS) * len(self.absorbers)
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """Names of the design-row entries, e.g. ``f_A1, zeta_A1, xi_k_A1, ...``."""
+        return [f"{f}_{a}" for a in self.absorbers for f in DESIGN_FIELDS]
+
+    def design_row(self, absorbers: dict[str, Absorber]) -> np.ndarray:
+        """The design row of a dict of absorbers (all installed sites must be given)."""
+        missing = [a for a in self.absorbers if a not in absorbers]
+        if missing:
+            raise ValueError(f"design lacks absorbers {missing}")
+        return np.array([getattr(absorbers[a], f) for a in self.absorbers for f in DESIGN_FIELDS], dtype=float)
+
+    def absorbers_from_row(self, row: np.ndarray) -> dict[str, Absorber]:
+        """Absorber objects (masses from the parameters) of a design row (validated)."""
+        row = np.asarray(row, dtype=float)
+        out = {}
+        for k, a in enumerate(self.absorbers):
+            vals = dict(zip(DESIGN_FIELDS, row[5 * k: 5 * k + 5]))
+            out[a] = Absorber(mass=self.params.absorbers[a].mass, **{f: float(v) for f, v in vals.items()})
+        return out
+
+    def parameter_vectors(self, X: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+        """Battery parameter vectors of design rows, and a reason for each row out of range.
+
+        Parameters
+        ----------
+        X : ndarray, shape (N, 5 n_absorbers)
+            Design rows.
+
+        Returns
+        -------
+        P : ndarray, shape (N, len(BATTERY_PARAMS))
+        reasons : list of (str or None)
+            ``None`` for a valid row, else the first field out of range.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape[1] != self.n_parameters:
+            raise ValueError(f"design rows have {X.shape[1]} entries; expected {self.n_parameters} "
+                             f"({', '.join(self.parameter_names)})")
+        P = np.repeat(self._base[None, :], X.shape[0], axis=0)
+        reasons: list[str | None] = [None] * X.shape[0]
+        ix = {name: i for i, name in enumerate(BATTERY_PARAMS)}
+        for k, a in enumerate(self.absorbers):
+            m = self.params.absorbers[a].mass
+            cols = {f: X[:, 5 * k + j] for j, f in enumerate(DESIGN_FIELDS)}
+            for f, (lo, hi, closed) in _RANGES.items():
+                v = cols[f]
+                bad = ~np.isfinite(v) | (v >= hi) | ((v < lo) if closed else (v <= lo))
+                for i in np.nonzero(bad)[0]:
+                    if reasons[i] is None:
+                        br = "[" if closed else "("
+                        reasons[i] = f"{f}_{a} = {v[i]!r} outside {br}{lo}, {hi})"
+            P[:, ix[f"k_{a}"]] = (2 * np.pi * cols["f"]) ** 2 * m
+            P[:, ix[f"c_{a}"]] = 4 * np.pi * cols["zeta"] * cols["f"] * m
+            P[:, ix[f"xik_{a}"]] = cols["xi_k"]
+            P[:, ix[f"xid_{a}"]] = cols["xi_d"]
+            P[:, ix[f"x_{a}"]] = np.where(cols["x"] > 0, cols["x"], 1.0)
+        return P, reasons
+
+    # -- evaluation ---------------------------------------------------------------------------------
+    def evaluate(self, X: np.ndarray | Sequence[dict[str, Absorber]], threads: int | None = None) -> BatchResult:
+        """Integrate the transit of every design in parallel.
+
+        Parameters
+        ----------
+        X : ndarray, shape (N, 5 n_absorbers), or sequence of absorber dicts
+            The designs.
+        threads : int, optional
+            Number of threads (default: the machine's CPU count).
+
+        Returns
+        -------
+        BatchResult
+        """
+        if not isinstance(X, np.ndarray) and len(X) and isinstance(X[0], dict):
+            X = np.array([self.design_row(d) for d in X])
+        t0 = time.perf_counter()
+        P, reasons = self.parameter_vectors(X)
+        N = P.shape[0]
+        valid = np.array([r is None for r in reasons])
+        Pv = np.ascontiguousarray(P[valid])
+        Nv = Pv.shape[0]
+        g = np.full(Nv, np.nan)
+        mean = np.full((Nv, len(POINTS)), np.nan)
+        mx = np.full((Nv, len(POINTS)), np.nan)
+        st = np.zeros(Nv, dtype=np.int64)
+        nf = np.zeros(Nv, dtype=np.int64)
+        tr = np.zeros(Nv)
+        if Nv:
+            prep, s = self.prep, self.solver
+            m = 2 * prep.system.n
+            fn = compiled().etd4_member
+            atol = np.full(m, s.atol)
+            args = (prep.equations.grip.duration, prep.breakpoints, prep.seg, prep.opi, s.rtol, atol, s.max_step,
+                    s.max_steps, s.divergence, prep.t_out, prep.equations.data, self._npts, self._idx15,
+                    self._gmask, *prep._arrays)
+
+            def one(i: int) -> None:
+                g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i])
+
+            n_threads = (os.cpu_count() or 1) if threads is None else max(1, int(threads))
+            if n_threads == 1 or Nv == 1:
+                for i in range(Nv):
+                    one(i)
+            else:
+                with concurrent.futures.ThreadPoolExecutor(max_workers=min(n_threads, Nv)) as ex:
+                    list(ex.map(one, range(Nv)))
+        G = np.full(N, np.nan)
+        MEAN = np.full((N, len(POINTS)), np.nan)
+        MAX = np.full((N, len(POINTS)), np.nan)
+        ST = np.full(N, STATUS_INVALID, dtype=np.int64)
+        NF = np.zeros(N, dtype=np.int64)
+        G[valid], MEAN[valid], MAX[valid], ST[valid], NF[valid] = g, mean, mx, st, nf
+        msgs: list[str] = []
+        j = 0
+        for i in range(N):
+            if not valid[i]:
+                msgs.append(f"invalid parameters: {reasons[i]}")
+                continue
+            msgs.append("success" if st[j] == 0 else f"{STATUS.get(int(st[j]), 'failure')} at t = {tr[j]:.6g}")
+            j += 1
+        return BatchResult(G, MEAN, MAX, ST, msgs, NF, time.perf_counter() - t0)
+
+    def __call__(self, X: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+        """Batched objective for :func:`rollerbattery.design.evolution.evolve`: (Gamma, reasons)."""
+        r = self.evaluate(X)
+        reasons = [None if s == 0 else msg for s, msg in zip(r.status, r.messages)]
+        return np.where(r.status == 0, r.gamma, np.inf), reasons
