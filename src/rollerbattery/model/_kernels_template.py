@@ -5,7 +5,7 @@ element module, where ``battery_eval``, ``vehicle_eval``, ``battery_points``, ``
 and ``vehicle_energy`` are defined, so that numba can cache the compiled kernels on disk.
 All kernels take ``data`` = (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof,
 i_u, i_w, speed, grip_coefficients, arrival, K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c,
-Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt), built by :class:`rollerbattery.model.transit_equations.TransitEquations`.
+Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc), built by :class:`rollerbattery.model.transit_equations.TransitEquations`.
 """
 # ruff: noqa: F821  (element functions are globals of the generated module)
 import numba
@@ -73,7 +73,7 @@ def transit_accel(t, seg, q, qd, qdd, data, work):
 def accel_given_h(t, seg, q, qd, qdd, data, work):
     """q'' with the grip separations already in work[0:3] (h, h', h'')."""
     (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
-     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt) = data
+     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
     h, hd, hdd, u, ud, Mu, fu, F, Mb, x, uv, uvd, w, wd, Mv, fv, z2 = work
     n = q.shape[0]
     nu = A_idx.shape[0]
@@ -168,7 +168,7 @@ def transit_points(t, q, qd, qdd, out, data):
 @numba.njit(cache=True)
 def transit_energy(t, seg, q, qd, out, data):
     (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
-     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt) = data
+     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
     h = np.empty(8)
     hd = np.empty(8)
     hdd = np.empty(8)
@@ -190,6 +190,10 @@ def transit_energy(t, seg, q, qd, out, data):
     for i in range(nb):
         for j in range(nb):
             Elin += 0.5 * qd[bset[i]] * Mlin_bb[i, j] * qd[bset[j]]
+    nc = cset.shape[0]
+    for i in range(nc):
+        for j in range(nc):
+            Elin += 0.5 * qd[cset[i]] * Mlin_cc[i, j] * qd[cset[j]]
     out[0] = Eb + Ev + Elin
     out[1] = Ltb + Ltv
     out[2] = Pb + Pv

@@ -120,7 +120,8 @@ class TransitEquations:
         self.data = (system.p_battery, system._A_idx, system._A_coef, system._A_cnt, pv, nodes.astype(float),
                      node_dof, np.int64(iu), np.int64(iw), float(self.speed), self.grip.coefficients(),
                      self.grip.arrival.copy(), self.K_ptr, self.K_idx, self.K_val, system.D.copy(), bset, cset,
-                     g2b, self.Minv_c, self.Mlin_bb, np.array(loc, dtype=np.int64), bl_idx, bl_coef, bl_cnt)
+                     g2b, self.Minv_c, self.Mlin_bb, np.array(loc, dtype=np.int64), bl_idx, bl_coef, bl_cnt,
+                     system.M_lin[np.ix_(cset, cset)].copy())
         self.work_shape = (n, len(gen.BATTERY_COORDS), len(bset))
         g = self.grip
         bp = [0.0, g.duration]

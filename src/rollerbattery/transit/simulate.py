@@ -147,8 +147,9 @@ def prepare(params: Parameters, speed: float | None = None, solver: Solver | Non
     T = eq.grip.duration
     n_s = int(math.floor(T * solver.sample_rate + 1e-9))
     t_out = np.linspace(0.0, n_s / solver.sample_rate, n_s + 1)
-    if t_out[-1] < T - 1e-12:
+    if t_out[-1] < T * (1 - 1e-12):
         t_out = np.append(t_out, T)
+    t_out[-1] = T  # the window's end exactly (no sample beyond it by rounding)
     if solver.method == "etd4":
         if operators is None:
             operators = _cached_operators(params.model_dump_json(), float(eq.speed), solver.subdivisions)
