@@ -36,7 +36,7 @@ def test_batch_equals_single_runs(batch, designs, params):
         assert r.gamma[i] == pytest.approx(s.gamma, rel=2e-3)
         np.testing.assert_allclose(r.max[i], s.max, rtol=5e-3)
     s0 = simulate_transit(params.with_absorbers("paper-nonlinear"))
-    assert r.gamma[0] == s0.gamma  # same operators, bit for bit
+    assert r.gamma[0] == pytest.approx(s0.gamma, rel=1e-12)  # same operators and steps: rounding only
     assert r.nfev[0] == s0.counts["nfev"]
 
 

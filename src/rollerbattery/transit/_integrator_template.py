@@ -332,7 +332,7 @@ def _phis(z):
     its Taylor series (14 terms: truncation below 1e-16) and the others follow upwards,
     phi_k = 1/k! + z phi_(k+1), which is stable there.
     """
-    if abs(z) < 0.5:
+    if z.real * z.real + z.imag * z.imag < 0.25:
         p4 = _INVFACT[17] + 0.0j
         for j in range(16, 3, -1):
             p4 = _INVFACT[j] + z * p4
@@ -487,6 +487,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
         Wi = Wi_all[ko]
         J = J_all[ko]
         wgt = wgt_all[ko]
+        ilam = 1.0 / lam
         WhR = WhR_all[ko]
         WhI = WhI_all[ko]
         # h is one cubic per roller on this interval: its third derivative from h'' at two interior
@@ -616,10 +617,10 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                     for k in range(p):
                         zk = lam[k] * tau
                         e = es[k]
-                        if abs(zk) < 0.5:
+                        if zk.real * zk.real + zk.imag * zk.imag < 0.25:
                             _, p1, p2, p3, p4 = _phis(zk)
                         else:
-                            iz = 1.0 / zk
+                            iz = ilam[k] * (1.0 / tau)
                             p1 = (e - 1.0) * iz
                             p2 = (p1 - 1.0) * iz
                             p3 = (p2 - 0.5) * iz

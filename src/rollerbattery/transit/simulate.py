@@ -70,12 +70,12 @@ class Solver:
     """
 
     method: str = "etd4"
-    rtol: float = 2e-3
+    rtol: float = 4e-3
     atol: float = 2e-6
     sample_rate: float = 20.0
     max_step: float = 1.0
     max_steps: int = 200_000
-    subdivisions: int = 4
+    subdivisions: int = 2
     divergence: float = 1e3
 
     def __post_init__(self) -> None:
