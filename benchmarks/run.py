@@ -32,6 +32,7 @@ sys.path.insert(0, str(HERE))
 
 BENCHMARKS: dict[str, str] = {
     "linear_design": "linear_design:run",  # 25 x 350 DE design per load case -> linear_design_full_s
+    "transit": "transit:run",  # transit_ms, baseline_transit_ms, batch25_s, compile_s
 }
 """Benchmark name -> ``module:function`` (module in benchmarks/, function returning a dict)."""
 
