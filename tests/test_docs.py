@@ -20,21 +20,7 @@ import pytest
 
 import rollerbattery
 
-TEMPORARY_ALLOWLIST: tuple[str, ...] = (
-    # TEMPORARY. Being edited by another engineer right now (the model and the new transit package):
-    # not checked until that work lands; then fix their docstrings and delete these entries.
-    "rollerbattery.model",
-    "rollerbattery.model.beam",
-    "rollerbattery.model.cable",
-    "rollerbattery.model.derive",
-    "rollerbattery.model.elements",
-    "rollerbattery.model.geometry",
-    "rollerbattery.model.grip",
-    "rollerbattery.model.system",
-    "rollerbattery.model.transit_equations",
-    "rollerbattery.transit",
-    "rollerbattery.transit.integrator",
-)
+TEMPORARY_ALLOWLIST: tuple[str, ...] = ()
 """Modules not checked yet. Modules added meanwhile to a listed package are skipped too."""
 
 

@@ -26,7 +26,15 @@ def cantilever_roots(n: int) -> tuple[float, ...]:
 
 
 def mode_shape(l: int, x: np.ndarray | float) -> np.ndarray:
-    """Mode ``l`` (1-based) psi_l(x) of the unit cantilever, normalized to unit L2 norm."""
+    """Mode ``l`` (1-based) psi_l(x) of the unit cantilever, normalized to unit L2 norm.
+
+    Parameters
+    ----------
+    l : int
+        mode number, 1-based
+    x : float or ndarray
+        abscissa along the unit beam, 0 (clamp) to 1 (tip)
+    """
     b = cantilever_roots(l)[l - 1]
     s = (np.cosh(b) + np.cos(b)) / (np.sinh(b) + np.sin(b))
     x = np.asarray(x, dtype=float)
@@ -34,10 +42,22 @@ def mode_shape(l: int, x: np.ndarray | float) -> np.ndarray:
 
 
 def tip_values(n: int) -> np.ndarray:
-    """psi_l(1) for l = 1..n (= +2, -2, +2, -2, ...), shape (n,)."""
+    """psi_l(1) for l = 1..n (= +2, -2, +2, -2, ...), shape (n,).
+
+    Parameters
+    ----------
+    n : int
+        number of modes
+    """
     return np.array([mode_shape(l, 1.0) for l in range(1, n + 1)])
 
 
 def stiffness_diagonal(n: int) -> np.ndarray:
-    """beta_l^4: the diagonal of the beam's stiffness matrix in the modal coordinates, shape (n,)."""
+    """beta_l^4: the diagonal of the beam's stiffness matrix in the modal coordinates, shape (n,).
+
+    Parameters
+    ----------
+    n : int
+        number of modes
+    """
     return np.array(cantilever_roots(n)) ** 4

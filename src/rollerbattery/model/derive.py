@@ -36,7 +36,13 @@ GENERATOR_VERSION = "3"
 
 # -- symbolic derivation -----------------------------------------------------------------------
 def lagrangian(el: _elements.Element) -> tuple[sp.Expr, sp.Expr]:
-    """Kinetic and potential energy (T, V) of an element."""
+    """Kinetic and potential energy (T, V) of an element.
+
+    Parameters
+    ----------
+    el : Element
+        the element
+    """
     u, ud, w, wd = el.coords, el.rates, el.inputs, el.input_rates
     T = sp.Integer(0)
     for m, r in el.masses:
@@ -46,7 +52,13 @@ def lagrangian(el: _elements.Element) -> tuple[sp.Expr, sp.Expr]:
 
 
 def equations(el: _elements.Element) -> dict[str, sp.Matrix | sp.Expr]:
-    """Mass matrix, force vector, energy function and explicit-time power of an element."""
+    """Mass matrix, force vector, energy function and explicit-time power of an element.
+
+    Parameters
+    ----------
+    el : Element
+        the element
+    """
     u, ud, w, wd, wdd = el.coords, el.rates, el.inputs, el.input_rates, el.input_accels
     T, V = lagrangian(el)
     L = T - V
@@ -63,7 +75,13 @@ def equations(el: _elements.Element) -> dict[str, sp.Matrix | sp.Expr]:
 
 
 def point_kinematics(el: _elements.Element) -> dict[str, tuple[sp.Matrix, sp.Matrix, sp.Matrix]]:
-    """Position, velocity and acceleration of each named point, as 2-vectors."""
+    """Position, velocity and acceleration of each named point, as 2-vectors.
+
+    Parameters
+    ----------
+    el : Element
+        the element
+    """
     u, ud, w, wd, wdd = el.coords, el.rates, el.inputs, el.input_rates, el.input_accels
     udd = [sp.Symbol(f"{s.name}_dd", real=True) for s in u]
 
@@ -86,6 +104,13 @@ def linearization(el: _elements.Element, eqs: dict) -> dict[str, sp.Matrix]:
     T is a quadratic form in the velocities (u', w'), so at rest with w' = w'' = 0 every kinetic
     term of df/du, df/du' and df/dw vanishes: K0 = d2V/du2 - dQ/du, G0 = -dQ/du',
     B0 = d2V/du dw. (The tests check these against finite differences of the full f.)
+
+    Parameters
+    ----------
+    el : Element
+        the element
+    eqs : dict
+        its equations, from :func:`equations`
     """
     u, ud = el.coords, el.rates
     zero = {s: 0 for s in list(u) + list(ud) + el.inputs + el.input_rates + el.input_accels}

@@ -13,7 +13,13 @@ ROLLERS: tuple[str, ...] = tuple(f"P{i}" for i in range(1, 9))
 
 
 def roller_abscissae(geometry) -> np.ndarray:
-    """Abscissae (e1) of the sheave centres S1..S8 in the reference configuration, shape (8,)."""
+    """Abscissae (e1) of the sheave centres S1..S8 in the reference configuration, shape (8,).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        the ``[geometry]`` section of the parameters
+    """
     a1, a2, a3 = geometry.semi_length_stage1, geometry.semi_length_stage2, geometry.semi_length_stage3
     xs = []
     for sb in (-1.0, 1.0):
@@ -25,6 +31,13 @@ def roller_abscissae(geometry) -> np.ndarray:
 
 def cable_nodes(geometry, mesh) -> np.ndarray:
     """Abscissae of the cable nodes (supports included), shape (n_e + 1,).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        the ``[geometry]`` section of the parameters
+    mesh : Mesh
+        the ``[mesh]`` section
 
     Raises
     ------
@@ -62,6 +75,14 @@ def cable_nodes(geometry, mesh) -> np.ndarray:
 
 
 def roller_nodes(geometry, mesh) -> np.ndarray:
-    """Index (0-based, supports included) of the cable node under each roller, shape (8,)."""
+    """Index (0-based, supports included) of the cable node under each roller, shape (8,).
+
+    Parameters
+    ----------
+    geometry : Geometry
+        the ``[geometry]`` section of the parameters
+    mesh : Mesh
+        the ``[mesh]`` section
+    """
     nodes = cable_nodes(geometry, mesh)
     return np.array([int(np.argmin(np.abs(nodes - x))) for x in roller_abscissae(geometry)])

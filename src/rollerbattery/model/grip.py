@@ -59,7 +59,15 @@ class GripLaw:
 
     @classmethod
     def from_params(cls, params, speed: float | None = None) -> "GripLaw":
-        """Build from :class:`~rollerbattery.parameters.Parameters` (``speed`` overrides ``transit.speed``)."""
+        """Build from :class:`~rollerbattery.parameters.Parameters` (``speed`` overrides ``transit.speed``).
+
+        Parameters
+        ----------
+        params : Parameters
+            model parameters (``grip``, ``transit``, ``geometry``, ``mesh``)
+        speed : float, optional
+            vehicle speed v_T (> 0); default ``params.transit.speed``
+        """
         g = params.grip
         v = params.transit.speed if speed is None else float(speed)
         if not (v > 0 and math.isfinite(v)):

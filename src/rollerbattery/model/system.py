@@ -33,7 +33,13 @@ DOF_GROUPS: tuple[str, ...] = ("theta_A", "theta_B", "theta_C", "vehicle", "cabl
 
 
 def dof_group(name: str) -> str:
-    """Coordinate group of a DOF name (for kinetic-energy shares, damping groups)."""
+    """Coordinate group of a DOF name (for kinetic-energy shares, damping groups).
+
+    Parameters
+    ----------
+    name : str
+        a DOF name such as ``theta_A1`` or ``X_7``
+    """
     if name.startswith("theta_A"):
         return "theta_A"
     if name.startswith("theta_B"):
@@ -79,6 +85,13 @@ class LinearSystem:
         return len(self.dofs)
 
     def index(self, dof: str) -> int:
+        """Position of a named DOF.
+
+        Parameters
+        ----------
+        dof : str
+            DOF name
+        """
         return self.dofs.index(dof)
 
 
@@ -158,7 +171,13 @@ class System:
 
     # -- structure --------------------------------------------------------------------------
     def index(self, dof: str) -> int:
-        """Position of a named DOF in the state vector."""
+        """Position of a named DOF in the state vector.
+
+        Parameters
+        ----------
+        dof : str
+            DOF name
+        """
         return self._ix[dof]
 
     def _structural_damping(self) -> np.ndarray:
@@ -191,7 +210,17 @@ class System:
     def mass_and_force(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray | None = None,
                        hd: np.ndarray | None = None, hdd: np.ndarray | None = None,
                        damping: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """M(q) and F(q, q', h) of M q'' = F (no vehicle), shapes (n, n) and (n,)."""
+        """M(q) and F(q, q', h) of M q'' = F (no vehicle), shapes (n, n) and (n,).
+
+        Parameters
+        ----------
+        q, qd : ndarray, shape (n,)
+            generalized coordinates and velocities
+        h, hd, hdd : ndarray, shape (8,), optional
+            grip separations and their first two time derivatives (default zero)
+        damping : bool
+            include the structural and absorber damping
+        """
         z = np.zeros(8)
         M = np.empty((self.n, self.n))
         F = np.empty(self.n)
@@ -202,7 +231,13 @@ class System:
         return M, F
 
     def rhs(self, damping: bool = True):
-        """A numba-compiled y' = g(t, y) for the free system (no vehicle, no grip), y = [q, q']."""
+        """A numba-compiled y' = g(t, y) for the free system (no vehicle, no grip), y = [q, q'].
+
+        Parameters
+        ----------
+        damping : bool
+            include the structural and absorber damping
+        """
         n = self.n
         D = self.D if damping else np.zeros(n)
         p = self.p_battery if damping else _undamped(self.p_battery)
@@ -214,7 +249,13 @@ class System:
         return g
 
     def energy(self, q: np.ndarray, qd: np.ndarray) -> float:
-        """Total mechanical energy T + V of the free system (no vehicle, h = 0)."""
+        """Total mechanical energy T + V of the free system (no vehicle, h = 0).
+
+        Parameters
+        ----------
+        q, qd : ndarray, shape (n,)
+            generalized coordinates and velocities
+        """
         u = self.A_battery @ q
         ud = self.A_battery @ qd
         z = np.zeros(8)
@@ -222,7 +263,13 @@ class System:
         return float(E + 0.5 * qd @ self.M_lin @ qd + 0.5 * q @ self.K_lin @ q)
 
     def point_kinematics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, np.ndarray]:
-        """Position, velocity and acceleration (rows) of each named point, arrays of shape (3, 2)."""
+        """Position, velocity and acceleration (rows) of each named point, arrays of shape (3, 2).
+
+        Parameters
+        ----------
+        q, qd, qdd : ndarray, shape (n,)
+            generalized coordinates, velocities and accelerations
+        """
         z = np.zeros(8)
         A = self.A_battery
         names = self._gen.BATTERY_POINTS
@@ -243,6 +290,11 @@ def vehicle_parameter_vector(params: Parameters) -> np.ndarray:
 
     d_b = 2 zeta_b sqrt(k_b m_cab) and d_theta = 2 zeta_theta m_cab L_cab^2 sqrt(g/L_cab) turn the
     paper's suspension and pendulum damping ratios into coefficients (MODEL_NOTES section 2.7).
+
+    Parameters
+    ----------
+    params : Parameters
+        model parameters
     """
     cab, g = params.cabin, params.geometry
     vals = {"phi": g.phi_R, "m_cab": cab.mass, "L_cab": cab.arm_length, "k_b": cab.suspension_stiffness,
@@ -254,7 +306,13 @@ def vehicle_parameter_vector(params: Parameters) -> np.ndarray:
 
 
 def battery_parameter_vector(params: Parameters) -> np.ndarray:
-    """Flat runtime parameter vector of the battery element, in the order of ``BATTERY_PARAMS``."""
+    """Flat runtime parameter vector of the battery element, in the order of ``BATTERY_PARAMS``.
+
+    Parameters
+    ----------
+    params : Parameters
+        model parameters; ``params.absorbers`` are installed, the other sites get zero mass and stiffness
+    """
     g, m, c = params.geometry, params.masses, params.cable
     vals = {"a1": g.semi_length_stage1, "a2": g.semi_length_stage2, "a3": g.semi_length_stage3,
             "d1": g.offset_stage1, "d2": g.offset_stage2, "d3": g.offset_stage3, "phi": g.phi_R,

@@ -139,7 +139,13 @@ class TransitEquations:
 
     # -- checks and conveniences (Python level) ------------------------------------------------
     def check_blocks(self, seed: int = 0) -> None:
-        """Refuse a model whose mass matrix couples the battery and cable blocks."""
+        """Refuse a model whose mass matrix couples the battery and cable blocks.
+
+        Parameters
+        ----------
+        seed : int
+            seed of the random state at which the element mass matrices are evaluated
+        """
         sysm = self.system
         rng = np.random.default_rng(seed)
         u = rng.normal(scale=0.05, size=len(self._gen.BATTERY_COORDS))
@@ -160,12 +166,28 @@ class TransitEquations:
             raise RuntimeError("vehicle mass matrix is not constant on the cabin DOFs: block solve invalid")
 
     def segment(self, t: float) -> int:
-        """Index e of the cable element under the grip at time t (0-based, clipped to the span)."""
+        """Index e of the cable element under the grip at time t (0-based, clipped to the span).
+
+        Parameters
+        ----------
+        t : float
+            time (nondimensional)
+        """
         e = int(np.searchsorted(self.node_times, t, side="right")) - 1
         return min(max(e, 0), len(self.node_times) - 2)
 
     def accel(self, t: float, q: np.ndarray, qd: np.ndarray, seg: int | None = None) -> np.ndarray:
-        """q'' of the transit at time t, shape (n,)."""
+        """q'' of the transit at time t, shape (n,).
+
+        Parameters
+        ----------
+        t : float
+            time
+        q, qd : ndarray, shape (n,)
+            generalized coordinates and velocities
+        seg : int, optional
+            cable element under the grip (default: from t)
+        """
         out = np.empty(self.system.n)
         kernels()[0](t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
         return out
@@ -223,13 +245,30 @@ class TransitEquations:
 
         dE/dt = -L_t + P_nc - sum_m d_m q'_m^2 holds along every motion (the test of the transit
         integrator integrates it).
+
+        Parameters
+        ----------
+        t : float
+            time
+        q, qd : ndarray, shape (n,)
+            generalized coordinates and velocities
+        seg : int, optional
+            cable element under the grip (default: from t)
         """
         out = np.empty(3)
         kernels()[2](t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
         return out
 
     def points(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Positions, velocities, accelerations of the battery's named points, shape (n_points, 3, 2)."""
+        """Positions, velocities, accelerations of the battery's named points, shape (n_points, 3, 2).
+
+        Parameters
+        ----------
+        t : float
+            time
+        q, qd, qdd : ndarray, shape (n,)
+            generalized coordinates, velocities and accelerations
+        """
         out = np.empty((len(self._gen.BATTERY_POINTS), 3, 2))
         kernels()[1](t, q, qd, qdd, out, self.data)
         return out
@@ -240,7 +279,13 @@ def _group(dof: str) -> str:
 
 
 def make_kernels(gen):
-    """The compiled (accel, points, energy) kernels of a generated module ``gen``."""
+    """The compiled (accel, points, energy) kernels of a generated module ``gen``.
+
+    Parameters
+    ----------
+    gen : module
+        the generated model module, from :func:`rollerbattery.model.derive.generated`
+    """
     return gen.transit_accel, gen.transit_points, gen.transit_energy
 
 

@@ -134,14 +134,26 @@ class TransitBatch:
         return [f"{f}_{a}" for a in self.absorbers for f in DESIGN_FIELDS]
 
     def design_row(self, absorbers: dict[str, Absorber]) -> np.ndarray:
-        """The design row of a dict of absorbers (all installed sites must be given)."""
+        """The design row of a dict of absorbers (all installed sites must be given).
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber
+            one absorber per tuned site
+        """
         missing = [a for a in self.absorbers if a not in absorbers]
         if missing:
             raise ValueError(f"design lacks absorbers {missing}")
         return np.array([getattr(absorbers[a], f) for a in self.absorbers for f in DESIGN_FIELDS], dtype=float)
 
     def absorbers_from_row(self, row: np.ndarray) -> dict[str, Absorber]:
-        """Absorber objects (masses from the parameters) of a design row (validated)."""
+        """Absorber objects (masses from the parameters) of a design row (validated).
+
+        Parameters
+        ----------
+        row : ndarray, shape (5 n_absorbers,)
+            a design row
+        """
         row = np.asarray(row, dtype=float)
         out = {}
         for k, a in enumerate(self.absorbers):

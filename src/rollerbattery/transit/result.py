@@ -44,7 +44,15 @@ def point_accelerations(prep: Prepared, y: np.ndarray, a: np.ndarray, data: tupl
 
 
 def metrics(t: np.ndarray, amag: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Mean(|a|), Max(|a|) per point and Gamma from magnitudes ``amag`` (n_samples, 15)."""
+    """Mean(|a|), Max(|a|) per point and Gamma from magnitudes ``amag`` (n_samples, 15).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_samples,)
+        sample times
+    amag : ndarray, shape (n_samples, 15)
+        acceleration magnitudes of the 15 points
+    """
     T = t[-1] - t[0]
     integ = np.trapezoid(amag, t, axis=0)
     gi = [POINTS.index(p) for p in GAMMA_POINTS]
@@ -213,7 +221,13 @@ class TransitResult:
         return ds
 
     def to_netcdf(self, path) -> None:
-        """Write :meth:`to_dataset` to a netCDF file."""
+        """Write :meth:`to_dataset` to a netCDF file.
+
+        Parameters
+        ----------
+        path : str or Path
+            file to write
+        """
         self.to_dataset().to_netcdf(path)
 
     def plot(self, kind: str = "acceleration", points=None, reference: "TransitResult | None" = None, path=None):

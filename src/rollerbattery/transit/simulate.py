@@ -92,7 +92,13 @@ class Solver:
             raise ValueError(f"solver subdivisions = {self.subdivisions}: must be >= 1")
 
     def with_(self, **changes) -> "Solver":
-        """A copy with some fields changed (validated)."""
+        """A copy with some fields changed (validated).
+
+        Parameters
+        ----------
+        **changes : 
+            fields to change, by name
+        """
         return replace(self, **changes)
 
 
@@ -254,7 +260,15 @@ def simulate_transit(params: Parameters, speed: float | None = None, solver: Sol
 
 
 def status_message(status: int, t_reached: float) -> str:
-    """Human-readable outcome of an integration."""
+    """Human-readable outcome of an integration.
+
+    Parameters
+    ----------
+    status : int
+        integrator status
+    t_reached : float
+        time reached
+    """
     if status == 0:
         return "success"
     return f"{STATUS.get(status, 'unknown failure')} at t = {t_reached:.6g}"
