@@ -264,12 +264,12 @@ def _cabin_coordinates(eq, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np
     iu, iw = sysm.index("u_cab"), sysm.index("w_cab")
     nodes = sysm.nodes
     xT = nodes[0] + eq.speed * t
-    wT = np.zeros(len(t))
-    for j, tt in enumerate(t):
-        e = eq.segment(tt)
-        Na = (nodes[e + 1] - xT[j]) / (nodes[e + 1] - nodes[e])
-        ia, ib = eq.node_dof[e], eq.node_dof[e + 1]
-        wT[j] = (Na * q[j, ia] if ia >= 0 else 0.0) + ((1 - Na) * q[j, ib] if ib >= 0 else 0.0)
+    e = np.clip(np.searchsorted(eq.node_times, t, side="right") - 1, 0, len(nodes) - 2)
+    Na = (nodes[e + 1] - xT) / (nodes[e + 1] - nodes[e])
+    qz = np.concatenate([q, np.zeros((len(t), 1))], axis=1)  # column -1: a fixed support node
+    ia, ib = eq.node_dof[e], eq.node_dof[e + 1]
+    rows = np.arange(len(t))
+    wT = Na * qz[rows, ia] + (1 - Na) * qz[rows, ib]
     s = q[:, [iu]] * ehor + q[:, [iw]] * evert - (cab.arm_length + b0) * evert - wT[:, None] * np.array([0.0, 1.0])
     ell = np.linalg.norm(s, axis=1)
     theta = np.arctan2(s @ ehor, -(s @ evert))
