@@ -22,6 +22,7 @@ def test_transit_json_keys_and_paper_column(tmp_path):
     assert set(d["points"]["C"]) == {"mean", "max"} and d["status"] == 0
     assert d["paper"]["column"] == "nonlinear"
     assert (tmp_path / "t.nc").exists() and (tmp_path / "fig" / "transit_absorber_cycles.png").exists()
+    assert (tmp_path / "fig" / "grip_separations.png").stat().st_size > 10_000
 
 
 def test_transit_table_and_bad_input():

@@ -355,6 +355,10 @@ def transit(
     if plot is not None:
         plot.mkdir(parents=True, exist_ok=True)
         res.plot(path=plot / "transit_acceleration.png")
+        from .model.grip import GripLaw
+        from .transit.plotting import plot_grip
+
+        plot_grip(GripLaw.from_params(p, v), path=plot / "grip_separations.png")
         if res.absorbers:
             res.plot(kind="cycles", path=plot / "transit_absorber_cycles.png")
     if as_json:

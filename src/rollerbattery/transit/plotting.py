@@ -77,3 +77,40 @@ def plot_transit(result, kind: str = "acceleration", points=None, reference=None
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig
+
+
+def plot_grip(grip, path=None, n: int = 4000):
+    """The grip separations h_i(t) of the eight rollers over the transit (Eqs. 1-2).
+
+    Parameters
+    ----------
+    grip : rollerbattery.model.grip.GripLaw
+        The grip law (speed included).
+    path : str or Path, optional
+        Save the figure there.
+    n : int
+        Number of time samples.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    t = np.linspace(0.0, grip.duration, n)
+    h = grip(t)[0]
+    fig, ax = plt.subplots(figsize=(10, 3.2))
+    for i in range(8):
+        ax.plot(t, h[:, i], label=f"P{i + 1}")
+    ax.set_xlabel("time t (nondimensional)")
+    ax.set_ylabel("separation h_i")
+    ax.set_title(f"Grip-imposed roller-cable separations (Eqs. 1-2), v_T = {grip.speed:g}, "
+                 f"rise {grip.tau1:.2f}, plateau to {grip.tau3:.2f}, end {grip.tauf:.2f} after arrival", fontsize=9)
+    ax.set_ylim(top=1.35 * max(float(h.max()), 1e-12))
+    ax.legend(ncol=8, fontsize=7, loc="upper center")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
