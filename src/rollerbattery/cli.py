@@ -436,6 +436,12 @@ def cycle(
                f"large-stroke k = {k:.5g}); energy dissipated per cycle {dd['dissipated_per_cycle']:.5g}")
 
 
+# -- issue 7: operating-speed study (sweep, admissible-speed, mistuning): rollerbattery.study.commands ----------
+from .study.commands import register as _register_study  # noqa: E402
+
+_register_study(app)
+
+
 def main() -> None:
     """Console entry point."""
     try:

@@ -1,0 +1,345 @@
+"""Admissible speed: the largest speed at which a design keeps Max(|a|) under a limit.
+
+For each design the peak acceleration p(v) = max over the chosen points of Max(|a|) is evaluated on a
+coarse sweep (:func:`~rollerbattery.study.sweep.speed_sweep`). Every pair of neighbouring grid speeds
+where p - limit changes sign brackets a crossing, located by :func:`scipy.optimize.brentq` on transits at
+intermediate speeds (same batch set-up as the sweep, so that the grid values and the root search are one
+function of v).
+
+p(v) is not monotone in speed (the grip's passage excites the battery's modes at speed-dependent
+frequencies; the peak point and instant jump between resonances), so the limit may be crossed several
+times. Reported for each design:
+
+* ``admissible_speed``: the **first crossing from below**, i.e. the largest v such that p stays under the
+  limit on the whole range [v_min, v]; ``None`` if p exceeds the limit already at the lowest speed, and the
+  range's end ``v_max`` (``bounded = False``) if it never exceeds it on the range;
+* ``intervals``: every admissible interval of the range (between crossings), so that speed windows above
+  a first exceedance are visible;
+* ``crossings``: each located crossing with its direction (``up``: from below the limit to above).
+
+Resolution: a crossing is found only if the grid sees the sign change -- an excursion above the limit that
+starts and ends between two neighbouring grid speeds is missed. The grid step (default 0.001) is below the
+width of the resonance features of p(v) (about 0.001-0.003 in the default model).
+A failed transit at a grid speed counts as exceeding the limit (conservative) and is reported.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..model.system import POINTS
+from ..parameters import Parameters
+from .designs import Design, design_groups, group_batch, resolve_designs
+from .sweep import SweepResult, parse_speeds, speed_sweep
+
+__all__ = ["AdmissibleResult", "admissible_speed", "DEFAULT_GRID", "check_points"]
+
+DEFAULT_GRID = "0.005:0.040:0.001"
+"""Default coarse grid of the root search (36 speeds)."""
+
+
+def check_points(points: "Sequence[str] | str | None", option: str = "--points") -> list[str] | None:
+    """Validated point names (``None``: all 15).
+
+    Parameters
+    ----------
+    points : sequence of str, str or None
+        Names of :data:`~rollerbattery.model.system.POINTS`, or a comma list.
+    option : str
+        Name used in error messages.
+
+    Returns
+    -------
+    list of str or None
+
+    Raises
+    ------
+    ValueError
+        For an unknown point (the message lists the allowed names).
+    """
+    if points is None:
+        return None
+    items = [p.strip() for p in points.split(",")] if isinstance(points, str) else [str(p) for p in points]
+    items = [p for p in items if p]
+    bad = [p for p in items if p not in POINTS]
+    if bad or not items:
+        raise ValueError(f"{option} {','.join(items) or '(empty)'}: unknown point(s) {', '.join(bad) or '-'}; "
+                         f"allowed: {', '.join(POINTS)}")
+    return list(dict.fromkeys(items))
+
+
+class AdmissibleResult:
+    """Outcome of :func:`admissible_speed`.
+
+    Parameters
+    ----------
+    limit : float
+        Acceleration limit (nondimensional, units of L_b omega_c^2).
+    points : list of str or None
+        Points the limit applies to (``None``: all 15).
+    sweep : SweepResult
+        The coarse sweep.
+    designs : dict
+        Per design label: ``admissible_speed``, ``bounded``, ``status``, ``intervals``, ``crossings``,
+        ``evaluations``, ``gain_speed``, ``gain_ratio``.
+    xtol : float
+        Speed tolerance of the root search.
+    scales : Scales, optional
+        SI scales (for the m/s and m/s^2 figures of :meth:`to_dict`).
+    """
+
+    def __init__(self, limit: float, points, sweep: SweepResult, designs: dict, xtol: float, scales=None) -> None:
+        self.limit = float(limit)
+        self.points = points
+        self.sweep = sweep
+        self.designs = designs
+        self.xtol = float(xtol)
+        self.scales = scales
+
+    def speed(self, design: str) -> float | None:
+        """Admissible speed of a design (nondimensional; ``None`` if the limit is exceeded at the lowest speed).
+
+        Parameters
+        ----------
+        design : str
+            Design label.
+
+        Returns
+        -------
+        float or None
+        """
+        return self.designs[design]["admissible_speed"]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form, JSON-ready (speeds nondimensional; ``*_si`` in m/s and m/s^2 when scales are given).
+
+        Returns
+        -------
+        dict
+        """
+        d: dict[str, Any] = {"limit": self.limit, "points": self.points or list(POINTS), "xtol": self.xtol,
+                             "grid": self.sweep.speeds.tolist(), "designs": {}}
+        sc = self.scales
+        if sc is not None:
+            d["limit_si"] = float(sc.to_si(self.limit, "acceleration"))
+            d["scales"] = {"beam_length": sc.beam_length, "bending_stiffness": sc.bending_stiffness,
+                           "mass_per_length": sc.mass_per_length, "speed_unit_m_s": sc.speed,
+                           "acceleration_unit_m_s2": sc.acceleration}
+        for name, r in self.designs.items():
+            e = dict(r)
+            if sc is not None:
+                e["admissible_speed_si"] = None if r["admissible_speed"] is None else float(
+                    sc.to_si(r["admissible_speed"], "speed"))
+                e["gain_speed_si"] = None if r["gain_speed"] is None else float(sc.to_si(r["gain_speed"], "speed"))
+            d["designs"][name] = e
+        return d
+
+    def to_netcdf(self, path: "str | Path") -> None:
+        """The coarse sweep plus ``admissible_speed``, ``gain_speed``, ``gain_ratio`` (design) to netCDF.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file. Crossings, intervals and evaluations are stored as JSON in the attribute
+            ``admissible``.
+        """
+        ds = self.sweep.dataset.copy()
+        names = self.sweep.designs
+
+        def arr(key):
+            return np.array([np.nan if self.designs[n][key] is None else self.designs[n][key] for n in names])
+
+        ds["admissible_speed"] = (("design",), arr("admissible_speed"))
+        ds["gain_speed"] = (("design",), arr("gain_speed"))
+        ds["gain_ratio"] = (("design",), arr("gain_ratio"))
+        ds["admissible_status"] = (("design",), np.array([self.designs[n]["status"] for n in names], dtype=str))
+        ds.attrs.update({"limit": self.limit, "limit_points": ",".join(self.points or POINTS), "xtol": self.xtol,
+                         "admissible": json.dumps(self.to_dict())})
+        ds.to_netcdf(path)
+
+    def plot(self, path: "str | Path | None" = None):
+        """Peak acceleration against speed, the limit, the crossings and admissible speeds.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Save the figure there.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from .plotting import plot_admissible
+
+        return plot_admissible(self, path)
+
+
+def _intervals(v: np.ndarray, below: np.ndarray, crossings: list[dict]) -> list[list[float]]:
+    """Admissible intervals of the range from the grid signs and the located crossings (in order)."""
+    out: list[list[float]] = []
+    start = float(v[0]) if below[0] else None
+    for c in crossings:
+        if c["direction"] == "down":
+            start = c["speed"]
+        elif start is not None:
+            out.append([start, c["speed"]])
+            start = None
+    if start is not None:
+        out.append([start, float(v[-1])])
+    return out
+
+
+def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, points: Sequence[str] | None = None,
+                     speeds: "str | Sequence[float]" = DEFAULT_GRID, params: Parameters | None = None,
+                     solver=None, threads: int | None = None, xtol: float = 1e-6, scales=None,
+                     sweep: SweepResult | None = None) -> AdmissibleResult:
+    """Largest speed at which each design keeps Max(|a|) under ``limit``, and its gain over ``none``.
+
+    Parameters
+    ----------
+    designs : str or sequence
+        Designs (see :func:`~rollerbattery.study.designs.resolve_designs`); the uncontrolled battery
+        ``none`` is added when missing (the reference of the gain).
+    limit : float
+        Acceleration limit, nondimensional (units of L_b omega_c^2; :meth:`Scales.from_si` converts m/s^2).
+    points : sequence of str, optional
+        Points the limit applies to (default: all 15).
+    speeds : str or sequence of float
+        Coarse grid (nondimensional, sorted; default ``0.005:0.040:0.001``).
+    params : Parameters, optional
+        Model parameters other than the absorbers.
+    solver : Solver, optional
+        Integrator settings (``etd4``).
+    threads : int, optional
+        Worker threads (default: the CPU count).
+    xtol : float
+        Absolute speed tolerance of the root search (nondimensional, > 0).
+    scales : Scales, optional
+        SI scales, only for the SI figures of the result.
+    sweep : SweepResult, optional
+        A ready coarse sweep of the same designs (then ``speeds`` is ignored).
+
+    Returns
+    -------
+    AdmissibleResult
+
+    Raises
+    ------
+    ValueError
+        For a limit that is not positive and finite, unknown points, or a bad grid (fewer than 2 speeds).
+    """
+    if not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):
+        raise ValueError(f"--limit {limit!r}: allowed range is (0, inf)")
+    if not (math.isfinite(xtol) and xtol > 0):
+        raise ValueError(f"--xtol {xtol!r}: allowed range is (0, inf)")
+    points = check_points(points)
+    params = params or Parameters()
+    ds_designs = resolve_designs(designs)
+    if "none" not in [d.label for d in ds_designs]:
+        ds_designs.append(Design("none", "none", {}))
+    if sweep is None:
+        grid = parse_speeds(speeds)
+        if grid.size < 2:
+            raise ValueError(f"--speeds: the coarse grid needs at least 2 speeds, got {grid.size}")
+        sweep = speed_sweep(ds_designs, grid, params, solver, threads)
+    v = sweep.speeds
+    pk = sweep.peak(points).values  # (D, S)
+    groups = design_groups(ds_designs)
+    ref_of = {i: g[0] for g in groups for i in g}
+
+    def peak_at(i: int, speed: float) -> float:
+        batch, X = group_batch(params, ds_designs, [i], speed, solver, reference=ref_of[i])
+        r = batch.evaluate(X, threads=1)
+        m = r.max[0] if points is None else r.max[0][[POINTS.index(p) for p in points]]
+        return float(np.max(m)) if r.status[0] == 0 else float("nan")
+
+    tasks = []
+    below = {}
+    for i, d in enumerate(ds_designs):
+        b = np.isfinite(pk[i]) & (pk[i] <= limit)
+        below[i] = b
+        for j in range(len(v) - 1):
+            if b[j] != b[j + 1]:
+                tasks.append((i, j))
+
+    def solve(i: int, j: int) -> dict:
+        evals: list[list[float]] = []
+        up = bool(below[i][j])
+
+        def f(s: float) -> float:
+            if s <= v[j]:
+                val = pk[i, j]
+            elif s >= v[j + 1]:
+                val = pk[i, j + 1]
+            else:
+                val = peak_at(i, s)
+                evals.append([float(s), val])
+            if not math.isfinite(val):
+                raise FloatingPointError(f"transit failed at v = {s:.6g}")
+            return val - limit
+
+        fa, fb = pk[i, j] - limit, pk[i, j + 1] - limit
+        c = {"direction": "up" if up else "down", "bracket": [float(v[j]), float(v[j + 1])]}
+        if not (math.isfinite(fa) and math.isfinite(fb)):
+            # a failed grid transit: the crossing is placed at the failed node (conservative)
+            c.update(speed=float(v[j + 1] if up else v[j]), resolved=False,
+                     note="failed transit at a grid speed; counted as exceeding the limit")
+        else:
+            try:
+                # the bracket's ends are the grid values (f(v_j) <= 0 < f(v_j+1) or the reverse)
+                root = brentq(f, float(v[j]), float(v[j + 1]), xtol=xtol, rtol=4 * np.finfo(float).eps)
+                c.update(speed=float(root), resolved=True)
+            except FloatingPointError as exc:
+                c.update(speed=float(v[j + 1] if up else v[j]), resolved=False, note=str(exc))
+        c["evaluations"] = evals
+        return c
+
+    n_threads = max(1, int(threads or os.cpu_count() or 1))
+    with concurrent.futures.ThreadPoolExecutor(max_workers=n_threads) as ex:
+        found = list(ex.map(lambda t: solve(*t), tasks))
+    per: dict[int, list[dict]] = {i: [] for i in range(len(ds_designs))}
+    for (i, _), c in zip(tasks, found):
+        per[i].append(c)
+
+    out: dict[str, dict] = {}
+    for i, d in enumerate(ds_designs):
+        cr = sorted(per[i], key=lambda c: c["bracket"][0])
+        b = below[i]
+        failed = [float(s) for s, ok in zip(v, sweep.dataset["status"].values[i] == 0) if not ok]
+        if not b[0]:
+            adm, bounded = None, True
+            status = f"limit exceeded already at the lowest speed {v[0]:g}"
+        else:
+            first_up = next((c for c in cr if c["direction"] == "up"), None)
+            if first_up is None:
+                adm, bounded = float(v[-1]), False
+                status = f"under the limit on the whole range: admissible speed >= {v[-1]:g}"
+            else:
+                adm, bounded = first_up["speed"], True
+                status = "first crossing from below"
+        if len(cr) > 1:
+            status += f"; not monotone: the limit is crossed {len(cr)} times on the range (see intervals)"
+        out[d.label] = {"admissible_speed": adm, "bounded": bounded, "status": status,
+                        "intervals": _intervals(v, b, cr), "crossings": cr, "failed_speeds": failed,
+                        "peak_grid": [None if not math.isfinite(x) else float(x) for x in pk[i]]}
+    ref = out["none"]
+    for name, r in out.items():
+        a, a0 = r["admissible_speed"], ref["admissible_speed"]
+        if a is None or a0 is None:
+            r["gain_speed"] = r["gain_ratio"] = None
+        else:
+            r["gain_speed"] = a - a0
+            r["gain_ratio"] = a / a0
+        r["gain_note"] = ("lower bound: the design stays under the limit to the range's end"
+                          if not r["bounded"] and ref["bounded"] else
+                          "undetermined: the uncontrolled battery stays under the limit on the whole range"
+                          if not ref["bounded"] and name != "none" else "")
+    return AdmissibleResult(limit, points, sweep, out, xtol, scales)

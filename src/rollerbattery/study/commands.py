@@ -1,0 +1,297 @@
+"""Commands of the operating-speed study: ``rollerbattery sweep | admissible-speed | mistuning``.
+
+Registered on the main typer app by :func:`register` (called from :mod:`rollerbattery.cli`). Bad input
+exits with status 2 and a message naming the option and its allowed range; a failed transit exits 1 after
+the output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+__all__ = ["register"]
+
+_DEFAULT_DESIGNS = "none,paper-linear-nonsym,paper-nonlinear"
+_ParamsOpt = Annotated[Optional[Path], typer.Option("--params", help="TOML file laid over the default parameters.")]
+_JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+_ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="worker threads (>= 1; default: CPU count)")]
+_RtolOpt = Annotated[float, typer.Option("--rtol", help="relative tolerance of the transit integrator, (0, 1)")]
+_PointsOpt = Annotated[Optional[str], typer.Option(
+    "--points", help="comma list of points for the peak (P1..P8, A1..A4, B1, B2, C; default all 15)")]
+
+
+def _common(params: Optional[Path], rtol: float, threads: Optional[int]):
+    """Parameters and solver of a study command (exits 2 on bad input)."""
+    from ..cli import _fail, _load, _one_blas_thread
+
+    _one_blas_thread()
+    if threads is not None and threads < 1:
+        _fail(f"--threads {threads}: allowed range is [1, inf)")
+    p = _load(params, None)
+    from ..transit.simulate import Solver
+
+    try:
+        solver = Solver(rtol=rtol)
+    except ValueError as exc:
+        _fail(str(exc).replace("solver rtol", "--rtol"))
+    return p, solver
+
+
+def _fmt(x) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.4g}"
+
+
+def sweep_cmd(
+    speeds: Annotated[str, typer.Option(
+        "--speeds", help="START:STOP:STEP (STOP included) or a comma list, nondimensional v_T in (0, 1]")
+    ] = "0.005:0.040:0.0025",
+    absorbers: Annotated[str, typer.Option(
+        "--absorbers", help="comma list: none, paper-linear-skew, paper-linear-nonsym, paper-nonlinear, FILE.toml")
+    ] = _DEFAULT_DESIGNS,
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the sweep (xarray Dataset)")] = None,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figures")] = None,
+    points: _PointsOpt = None,
+    as_json: _JsonOpt = False,
+    threads: _ThreadsOpt = None,
+    rtol: _RtolOpt = 4e-3,
+    params: _ParamsOpt = None,
+) -> None:
+    """Transit of several absorber designs over a range of speeds: peak Max|a| and Gamma per design and speed."""
+    from ..cli import _fail
+
+    p, solver = _common(params, rtol, threads)
+    from .admissible import check_points
+    from .designs import resolve_designs
+    from .sweep import parse_speeds, speed_sweep
+
+    try:
+        v = parse_speeds(speeds)
+        designs = resolve_designs(absorbers)
+        pts = check_points(points)
+    except ValueError as exc:
+        _fail(str(exc))
+    res = speed_sweep(designs, v, p, solver, threads)
+    if out is not None:
+        res.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        res.plot("summary", pts, path=plot / "sweep_summary.png")
+        res.plot("peak", pts, path=plot / "sweep_peak.png")
+        res.plot("gamma", pts, path=plot / "sweep_gamma.png")
+        if "none" in res.designs and len(res.designs) > 1:
+            res.plot("ratio", pts, path=plot / "sweep_ratio.png")
+    if as_json:
+        typer.echo(json.dumps(res.to_dict(), indent=1))
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        where = "all points" if pts is None else ",".join(pts)
+        tab = Table(title=f"Speed sweep: peak Max|a| ({where}) and Gamma (Eq. 9)")
+        tab.add_column("v_T", justify="right")
+        has_ref = "none" in res.designs
+        for name in res.designs:
+            tab.add_column(f"{name}\npeak", justify="right")
+            tab.add_column("Gamma", justify="right")
+            if has_ref and name != "none":
+                tab.add_column("ratio\npeak/Gamma", justify="right")
+        ratio = res.ratio(points=pts) if has_ref else None
+        for j, row in enumerate(res.table(pts)):
+            cells = [f"{row['speed']:g}"]
+            for k, name in enumerate(res.designs):
+                r = row[name]
+                cells += [_fmt(r["peak"]) + ("" if r["status"] == 0 else " !"), _fmt(r["gamma"])]
+                if ratio is not None and name != "none":
+                    cells.append(f"{_fmt(float(ratio['peak_ratio'].values[k, j]))}/"
+                                 f"{_fmt(float(ratio['gamma_ratio'].values[k, j]))}")
+            tab.add_row(*cells)
+        Console(width=200).print(tab)
+        nf = int((res.dataset["status"].values != 0).sum())
+        typer.echo(f"{len(res.designs)} designs x {len(v)} speeds in {res.dataset.attrs['wall_s']:.1f} s"
+                   + (f"; {nf} failed transits (marked !)" if nf else ""))
+        if out is not None:
+            typer.echo(f"wrote {out}")
+    if not res.ok:
+        raise typer.Exit(1)
+
+
+def admissible_cmd(
+    limit: Annotated[float, typer.Option("--limit", help="acceleration limit on Max|a| (> 0; see --units)")],
+    units: Annotated[str, typer.Option(
+        "--units", help="nondim (units of L_b omega_c^2) | si (m/s^2; needs the three scales)")] = "nondim",
+    beam_length: Annotated[Optional[float], typer.Option("--beam-length", help="L_b (m), for --units si")] = None,
+    bending_stiffness: Annotated[Optional[float], typer.Option(
+        "--bending-stiffness", help="E_b I_b (N m^2), for --units si")] = None,
+    mass_per_length: Annotated[Optional[float], typer.Option(
+        "--mass-per-length", help="rho A_b (kg/m), for --units si")] = None,
+    points: _PointsOpt = None,
+    absorbers: Annotated[str, typer.Option(
+        "--absorbers", help="comma list of designs (none is added as the reference)")] = _DEFAULT_DESIGNS,
+    speeds: Annotated[str, typer.Option(
+        "--speeds", help="coarse grid bracketing the crossings: START:STOP:STEP or a comma list (>= 2 speeds)")
+    ] = "0.005:0.040:0.001",
+    xtol: Annotated[float, typer.Option("--xtol", help="speed tolerance of the root search (> 0)")] = 1e-6,
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file (coarse sweep + admissible speeds)")] = None,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figure")] = None,
+    as_json: _JsonOpt = False,
+    threads: _ThreadsOpt = None,
+    rtol: _RtolOpt = 4e-3,
+    params: _ParamsOpt = None,
+) -> None:
+    """Largest speed at which each design keeps Max|a| under a limit (root search), and its gain over none."""
+    from ..cli import _fail
+
+    p, solver = _common(params, rtol, threads)
+    if units not in ("nondim", "si"):
+        _fail(f"--units {units!r}: allowed values are nondim, si")
+    if not (math.isfinite(limit) and limit > 0):
+        _fail(f"--limit {limit}: allowed range is (0, inf)")
+    scales = None
+    given = {"--beam-length": beam_length, "--bending-stiffness": bending_stiffness,
+             "--mass-per-length": mass_per_length}
+    if units == "si" or any(x is not None for x in given.values()):
+        missing = [k for k, x in given.items() if x is None]
+        if missing:
+            _fail(f"{', '.join(missing)}: needed with --units si (or with the other scales); "
+                  "allowed range: > 0, finite")
+        from ..units import Scales
+
+        try:
+            scales = Scales(beam_length, bending_stiffness, mass_per_length)
+        except (TypeError, ValueError) as exc:
+            _fail("--" + str(exc).replace("_", "-"))
+    limit_nd = float(scales.from_si(limit, "acceleration")) if units == "si" else float(limit)
+    from .admissible import admissible_speed
+
+    try:
+        res = admissible_speed(absorbers, limit_nd, points, speeds, p, solver, threads, xtol, scales)
+    except ValueError as exc:
+        _fail(str(exc))
+    if out is not None:
+        res.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        res.plot(path=plot / "admissible_speed.png")
+    d = res.to_dict()
+    if as_json:
+        typer.echo(json.dumps(d, indent=1))
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        lim = f"{limit_nd:.4g}" + (f" ({limit:g} m/s^2)" if units == "si" else "")
+        tab = Table(title=f"Admissible speed: Max|a| <= {lim} at {', '.join(d['points']) if points else 'all points'}")
+        for c in ["design", "v_adm", "gain", "ratio"] + (["v_adm m/s"] if scales else []) + ["admissible intervals",
+                                                                                              "status"]:
+            tab.add_column(c, justify="left" if c in ("design", "status", "admissible intervals") else "right")
+        for name, r in d["designs"].items():
+            cells = [name, _fmt(r["admissible_speed"]) + ("" if r["bounded"] else " (>=)"), _fmt(r["gain_speed"]),
+                     _fmt(r["gain_ratio"])]
+            if scales:
+                cells.append(_fmt(r["admissible_speed_si"]))
+            cells += [" ".join(f"[{a:.5g}, {b:.5g}]" for a, b in r["intervals"]) or "-", r["status"]]
+            tab.add_row(*cells)
+        Console(width=200).print(tab)
+        if out is not None:
+            typer.echo(f"wrote {out}")
+    if not res.sweep.ok:
+        raise typer.Exit(1)
+
+
+def mistuning_cmd(
+    absorbers: Annotated[str, typer.Option(
+        "--absorbers", help="design: paper-linear-skew | paper-linear-nonsym | paper-nonlinear | FILE.toml")
+    ] = "paper-nonlinear",
+    samples: Annotated[int, typer.Option("--samples", help="number of random samples N (1..100000)")] = 64,
+    spread: Annotated[float, typer.Option(
+        "--spread", help="fractional error of k, d and m: half-width (uniform) or sd (normal), 0.1 = +/-10 %")] = 0.1,
+    stiffness_spread: Annotated[Optional[float], typer.Option("--stiffness-spread", help="override for k")] = None,
+    damping_spread: Annotated[Optional[float], typer.Option("--damping-spread", help="override for d")] = None,
+    mass_spread: Annotated[Optional[float], typer.Option("--mass-spread", help="override for m")] = None,
+    distribution: Annotated[str, typer.Option("--distribution", help="uniform | normal (truncated at 3 sd)")
+                            ] = "uniform",
+    seed: Annotated[int, typer.Option("--seed", help="random seed (>= 0; same seed, same samples and result)")] = 0,
+    speed: Annotated[Optional[float], typer.Option("--speed", help="vehicle speed v_T, (0, 1] (default 0.025)")
+                     ] = None,
+    points: _PointsOpt = None,
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file (samples and outcomes)")] = None,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figure")] = None,
+    as_json: _JsonOpt = False,
+    threads: _ThreadsOpt = None,
+    rtol: _RtolOpt = 4e-3,
+    params: _ParamsOpt = None,
+) -> None:
+    """Spread of Gamma and of the peak accelerations when the absorbers' k, d and m deviate randomly."""
+    from ..cli import _fail
+
+    p, solver = _common(params, rtol, threads)
+    if not 1 <= samples <= 100_000:
+        _fail(f"--samples {samples}: allowed range is [1, 100000]")
+    if seed < 0:
+        _fail(f"--seed {seed}: allowed range is [0, inf)")
+    if speed is not None and not (math.isfinite(speed) and 0 < speed <= 1):
+        _fail(f"--speed {speed}: allowed range is (0, 1]")
+    sp = {"stiffness": spread, "damping": spread, "mass": spread}
+    for q, val in (("stiffness", stiffness_spread), ("damping", damping_spread), ("mass", mass_spread)):
+        if val is not None:
+            sp[q] = val
+    from .mistuning import mistuning_study
+
+    try:
+        res = mistuning_study(absorbers, samples, sp, seed, speed, p, solver, threads, distribution, points)
+    except ValueError as exc:
+        msg = str(exc)
+        for q in ("stiffness", "damping", "mass"):  # name the option the user gave
+            if f"--spread ({q})" in msg and sp[q] != spread:
+                msg = msg.replace(f"--spread ({q})", f"--{q}-spread")
+        _fail(msg)
+    if out is not None:
+        res.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        res.plot(path=plot / "mistuning.png")
+    d = res.to_dict()
+    if as_json:
+        typer.echo(json.dumps(d, indent=1))
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        a = res.dataset.attrs
+        tab = Table(title=f"Mistuning of {a['design']}: {samples} samples, {a['distribution']} {a['spread_text']}, "
+                          f"seed {seed}, v_T = {a['speed']:g}")
+        cols = ["quantity", "nominal", "mean", "std", "min", "p5", "median", "p95", "max", "uncontrolled",
+                "P(worse than unc.)", "benefit kept (median/worst)"]
+        for c in cols:
+            tab.add_column(c, justify="left" if c == "quantity" else "right")
+        for q, s in d["table"].items():
+            kept = (f"{_fmt(s.get('benefit_kept_median'))}/{_fmt(s.get('benefit_kept_worst'))}"
+                    if "benefit_kept_median" in s else "-")
+            tab.add_row(q, *[_fmt(s[k]) for k in ("nominal", "mean", "std", "min", "p5", "median", "p95", "max",
+                                                  "uncontrolled")],
+                        _fmt(s.get("fraction_worse_than_uncontrolled")), kept)
+        Console(width=200).print(tab)
+        nf = int((res.dataset["status"].values != 0).sum())
+        typer.echo(f"wall {a['wall_s']:.1f} s" + (f"; {nf} failed samples (excluded from the statistics)" if nf else ""))
+        if out is not None:
+            typer.echo(f"wrote {out}")
+    if int(res.dataset.attrs["nominal_status"]) != 0 or (res.dataset["status"].values != 0).any():
+        raise typer.Exit(1)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the study commands to the CLI.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``rollerbattery`` application.
+    """
+    app.command("sweep")(sweep_cmd)
+    app.command("admissible-speed")(admissible_cmd)
+    app.command("mistuning")(mistuning_cmd)

@@ -1,0 +1,345 @@
+"""Speed sweep: Max(|a|), Mean(|a|) at the 15 points and Gamma of several designs over a range of speeds.
+
+:func:`speed_sweep` evaluates every design at every speed with the batch transit
+(:func:`~rollerbattery.study.designs.evaluate_grid`) and returns a :class:`SweepResult`, whose
+:attr:`~SweepResult.dataset` is an xarray Dataset with coords ``design``, ``speed``, ``point`` and the
+variables ``Max``, ``Mean`` (design, speed, point), ``Gamma``, ``status``, ``message``, ``nfev``
+(design, speed) and ``absorber`` (design, site, field: the designs themselves). Everything is
+nondimensional (speed in units of L_b omega_c, accelerations in L_b omega_c^2,
+:mod:`rollerbattery.units`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..model.system import POINTS
+from ..parameters import ABSORBER_NAMES, Parameters
+from .designs import ABSORBER_FIELDS, Design, evaluate_grid, resolve_designs
+
+__all__ = ["SweepResult", "speed_sweep", "parse_speeds", "DEFAULT_SPEEDS", "SPEED_RANGE", "MAX_SPEEDS"]
+
+DEFAULT_SPEEDS = "0.005:0.040:0.0025"
+"""Default sweep: 15 speeds from 0.005 to 0.040 (the paper studies 0.025 alone)."""
+
+SPEED_RANGE = (0.0, 1.0)
+"""Allowed speeds: 0 < v_T <= 1 (as ``transit --speed``)."""
+
+MAX_SPEEDS = 2000
+"""Largest number of speeds of one sweep."""
+
+
+def parse_speeds(text: "str | Sequence[float]", option: str = "--speeds") -> np.ndarray:
+    """Speeds from ``START:STOP:STEP`` (STOP included when on the grid) or a comma list.
+
+    Parameters
+    ----------
+    text : str or sequence of float
+        ``"0.005:0.040:0.0025"``, ``"0.015,0.025,0.035"`` or numbers.
+    option : str
+        Name used in error messages.
+
+    Returns
+    -------
+    ndarray, shape (S,)
+        Sorted, distinct speeds (nondimensional).
+
+    Raises
+    ------
+    ValueError
+        For malformed text, a non-positive step, or a speed outside (0, 1]; the message names ``option``
+        and the allowed range.
+    """
+    rng = "allowed: speeds in (0, 1], START:STOP:STEP with STEP > 0 or a comma list"
+    if isinstance(text, str):
+        s = text.strip()
+        try:
+            if ":" in s:
+                parts = [float(x) for x in s.split(":")]
+                if len(parts) != 3:
+                    raise ValueError
+                a, b, h = parts
+                if not (h > 0 and math.isfinite(h)) or not (math.isfinite(a) and math.isfinite(b)) or b < a:
+                    raise ValueError(f"{option} {text!r}: need STOP >= START and STEP > 0 ({rng})")
+                n = int(math.floor((b - a) / h + 1e-9)) + 1
+                if n > MAX_SPEEDS:
+                    raise ValueError(f"{option} {text!r}: {n} speeds, at most {MAX_SPEEDS}")
+                v = a + h * np.arange(n)
+                v = np.round(v, 12)
+            else:
+                v = np.array([float(x) for x in s.split(",") if x.strip()])
+        except ValueError as exc:
+            if str(exc).startswith(option):
+                raise
+            raise ValueError(f"{option} {text!r}: not START:STOP:STEP or a comma list of numbers ({rng})") from None
+    else:
+        v = np.asarray(list(text), dtype=float)
+    if v.size == 0:
+        raise ValueError(f"{option} {text!r}: no speeds ({rng})")
+    bad = v[~(np.isfinite(v) & (v > SPEED_RANGE[0]) & (v <= SPEED_RANGE[1]))]
+    if bad.size:
+        raise ValueError(f"{option}: speed {bad[0]!r} out of range ({rng})")
+    if v.size > MAX_SPEEDS:
+        raise ValueError(f"{option}: {v.size} speeds, at most {MAX_SPEEDS}")
+    return np.unique(v)
+
+
+def _solver_dict(solver) -> dict[str, Any]:
+    from dataclasses import asdict
+
+    from ..transit.simulate import Solver
+
+    return asdict(solver or Solver())
+
+
+class SweepResult:
+    """Outcome of :func:`speed_sweep`.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        Coords ``design``, ``speed``, ``point``, ``site``, ``field``; variables ``Max``, ``Mean``
+        (design, speed, point), ``Gamma``, ``status``, ``message``, ``nfev`` (design, speed),
+        ``absorber`` (design, site, field) and ``spec`` (design).
+    """
+
+    def __init__(self, dataset) -> None:
+        self.dataset = dataset
+
+    # -- access ---------------------------------------------------------------------------------
+    @property
+    def designs(self) -> list[str]:
+        """Design labels."""
+        return [str(d) for d in self.dataset["design"].values]
+
+    @property
+    def speeds(self) -> np.ndarray:
+        """Speeds, shape (S,)."""
+        return np.asarray(self.dataset["speed"].values, dtype=float)
+
+    @property
+    def ok(self) -> bool:
+        """True when every transit succeeded."""
+        return bool((self.dataset["status"].values == 0).all())
+
+    def peak(self, points: Sequence[str] | None = None):
+        """Max(|a|) over the chosen points, per design and speed.
+
+        Parameters
+        ----------
+        points : sequence of str, optional
+            Points of :data:`~rollerbattery.model.system.POINTS` (default: all 15).
+
+        Returns
+        -------
+        xarray.DataArray, dims (design, speed)
+        """
+        mx = self.dataset["Max"]
+        if points is not None:
+            mx = mx.sel(point=list(points))
+        return mx.max("point", skipna=False)
+
+    def ratio(self, reference: str = "none", points: Sequence[str] | None = None):
+        """Peak acceleration and Gamma of each design over those of ``reference``, per speed.
+
+        Parameters
+        ----------
+        reference : str
+            Label of the reference design (default the uncontrolled battery, ``none``).
+        points : sequence of str, optional
+            Points of the peak (default: all 15).
+
+        Returns
+        -------
+        xarray.Dataset
+            ``peak_ratio`` and ``gamma_ratio``, dims (design, speed).
+
+        Raises
+        ------
+        KeyError
+            If ``reference`` is not one of the designs.
+        """
+        import xarray as xr
+
+        if reference not in self.designs:
+            raise KeyError(f"reference design {reference!r} is not in the sweep ({', '.join(self.designs)})")
+        pk = self.peak(points)
+        g = self.dataset["Gamma"]
+        return xr.Dataset({"peak_ratio": pk / pk.sel(design=reference),
+                           "gamma_ratio": g / g.sel(design=reference)})
+
+    # -- output ---------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (lists; NaN as ``None``), JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``speeds``, ``points``, and per design ``gamma`` (S), ``peak`` (S), ``max``/``mean`` (S x 15),
+            ``status``, ``message``, ``absorbers``, plus ``ratio_to_none`` when ``none`` was swept.
+        """
+        ds = self.dataset
+
+        def clean(a):
+            a = np.asarray(a, dtype=float)
+            return [clean(x) for x in a] if a.ndim else (float(a) if math.isfinite(float(a)) else None)
+
+        pk = self.peak()
+        ratio = self.ratio() if "none" in self.designs else None
+        designs = {}
+        for k, name in enumerate(self.designs):
+            sub = ds.isel(design=k)
+            tab = {}
+            for i, site in enumerate(ABSORBER_NAMES):
+                row = sub["absorber"].values[i]
+                if np.isfinite(row).all():
+                    tab[site] = {f: float(v) for f, v in zip(ABSORBER_FIELDS, row)}
+            designs[name] = {
+                "spec": str(sub["spec"].values), "absorbers": tab,
+                "gamma": clean(sub["Gamma"].values), "peak": clean(pk.values[k]),
+                "max": clean(sub["Max"].values), "mean": clean(sub["Mean"].values),
+                "status": [int(s) for s in sub["status"].values], "message": [str(m) for m in sub["message"].values],
+            }
+            if ratio is not None:
+                designs[name]["ratio_to_none"] = {"peak": clean(ratio["peak_ratio"].values[k]),
+                                                  "gamma": clean(ratio["gamma_ratio"].values[k])}
+        return {"speeds": self.speeds.tolist(), "points": list(POINTS), "designs": designs,
+                "wall_s": float(ds.attrs.get("wall_s", float("nan"))),
+                "solver": json.loads(ds.attrs.get("solver", "{}")),
+                "units": ds.attrs.get("units", "")}
+
+    def table(self, points: Sequence[str] | None = None) -> list[dict[str, Any]]:
+        """One row per speed: peak Max(|a|) and Gamma of each design.
+
+        Parameters
+        ----------
+        points : sequence of str, optional
+            Points of the peak (default: all 15).
+
+        Returns
+        -------
+        list of dict
+            ``{"speed": v, "<design>": {"peak": .., "gamma": .., "status": ..}, ...}``.
+        """
+        pk = self.peak(points).values
+        g = self.dataset["Gamma"].values
+        st = self.dataset["status"].values
+        rows = []
+        for j, v in enumerate(self.speeds):
+            row: dict[str, Any] = {"speed": float(v)}
+            for k, name in enumerate(self.designs):
+                row[name] = {"peak": float(pk[k, j]), "gamma": float(g[k, j]), "status": int(st[k, j])}
+            rows.append(row)
+        return rows
+
+    def to_netcdf(self, path: "str | Path") -> None:
+        """Write :attr:`dataset` to a netCDF file (read back with :meth:`from_netcdf`).
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file.
+        """
+        self.dataset.to_netcdf(path)
+
+    @classmethod
+    def from_netcdf(cls, path: "str | Path") -> "SweepResult":
+        """Read a sweep written by :meth:`to_netcdf`.
+
+        Parameters
+        ----------
+        path : str or Path
+            netCDF file.
+
+        Returns
+        -------
+        SweepResult
+        """
+        import xarray as xr
+
+        with xr.open_dataset(path) as ds:
+            return cls(ds.load())
+
+    def plot(self, kind: str = "summary", points: Sequence[str] | None = None, path: "str | Path | None" = None):
+        """Peak acceleration, Gamma and their ratios to the uncontrolled battery against speed.
+
+        Parameters
+        ----------
+        kind : {"summary", "peak", "gamma", "ratio"}
+            ``summary``: the three panels; otherwise one of them.
+        points : sequence of str, optional
+            Points of the peak (default: all 15).
+        path : str or Path, optional
+            Save the figure there (PNG/SVG by suffix).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from .plotting import plot_sweep
+
+        return plot_sweep(self, kind, points, path)
+
+
+def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-nonsym,paper-nonlinear",
+                speeds: "str | Sequence[float]" = DEFAULT_SPEEDS, params: Parameters | None = None,
+                solver=None, threads: int | None = None,
+                progress: Callable[[int, int], Any] | None = None) -> SweepResult:
+    """Transit of every design at every speed (batch API, parallel threads).
+
+    Parameters
+    ----------
+    designs : str or sequence
+        Comma list of ``none``, preset names and TOML files, or a sequence accepted by
+        :func:`~rollerbattery.study.designs.resolve_designs`.
+    speeds : str or sequence of float
+        ``START:STOP:STEP``, a comma list or numbers (nondimensional v_T in (0, 1]).
+    params : Parameters, optional
+        Model parameters other than the absorbers (default :class:`Parameters()`).
+    solver : Solver, optional
+        Integrator settings (``etd4``; default ``Solver()``).
+    threads : int, optional
+        Worker threads (default: the CPU count).
+    progress : callable, optional
+        ``progress(done, total)`` after each (design group, speed).
+
+    Returns
+    -------
+    SweepResult
+    """
+    import xarray as xr
+
+    ds_designs = resolve_designs(designs)
+    v = parse_speeds(speeds)
+    params = params or Parameters()
+    out = evaluate_grid(ds_designs, v, params, solver, threads, progress)
+    labels = [d.label for d in ds_designs]
+    ds = xr.Dataset(
+        {
+            "Max": (("design", "speed", "point"), out.max),
+            "Mean": (("design", "speed", "point"), out.mean),
+            "Gamma": (("design", "speed"), out.gamma),
+            "status": (("design", "speed"), out.status),
+            "message": (("design", "speed"), out.messages.astype(str)),
+            "nfev": (("design", "speed"), out.nfev),
+            "absorber": (("design", "site", "field"), np.array([d.array() for d in ds_designs])),
+            "spec": (("design",), np.array([d.spec for d in ds_designs], dtype=str)),
+        },
+        coords={"design": labels, "speed": v, "point": list(POINTS), "site": list(ABSORBER_NAMES),
+                "field": list(ABSORBER_FIELDS)},
+        attrs={"wall_s": out.wall_s, "solver": json.dumps(_solver_dict(solver)),
+               "parameters_toml": params.with_absorbers(None).to_toml(),
+               "units": "nondimensional: speed L_b omega_c, accelerations L_b omega_c^2, Gamma (Eq. 9) "
+                        "L_b omega_c (time integral of |a|)",
+               "status_codes": "0 success; 1-3 integrator failures; 4 parameters out of range"},
+    )
+    ds["Max"].attrs["long_name"] = "Max(|a|) over the transit window"
+    ds["Mean"].attrs["long_name"] = "Mean(|a|) over the transit window"
+    ds["Gamma"].attrs["long_name"] = "Gamma (Eq. 9)"
+    ds["absorber"].attrs["long_name"] = "absorber fields (NaN: not installed)"
+    return SweepResult(ds)
