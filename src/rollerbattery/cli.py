@@ -436,6 +436,198 @@ def cycle(
                f"large-stroke k = {k:.5g}); energy dissipated per cycle {dd['dissipated_per_cycle']:.5g}")
 
 
+# -- issue 5 (and issue 7 item 3): nonlinear absorber design on the transit, comparison ----------------
+def _speed_list(text: str, opt: str) -> list[float]:
+    import math as _m
+
+    vals = []
+    for tok in text.split(","):
+        tok = tok.strip()
+        try:
+            v = float(tok)
+        except ValueError:
+            _fail(f"{opt} {text!r}: expected comma-separated numbers, e.g. 0.015,0.025,0.035")
+        vals.append(v)
+    return vals
+
+
+@app.command("design-nonlinear")
+def design_nonlinear_cmd(
+    speed: Annotated[Optional[float], typer.Option("--speed", help="design speed v_T, (0, 1] (default 0.025)")] = None,
+    speeds: Annotated[Optional[str], typer.Option(
+        "--speeds", help="several design speeds v1,v2,... in (0, 1] (robust design, issue 7)")] = None,
+    aggregate: Annotated[str, typer.Option("--aggregate", help="with --speeds: mean | max of the (weighted) Gammas")] = "mean",
+    weights: Annotated[Optional[str], typer.Option("--weights", help="with --speeds: positive weight per speed, w1,w2,...")] = None,
+    from_linear: Annotated[Optional[Path], typer.Option(
+        "--from-linear", help="linear design TOML (design-linear --out) the search box is derived from "
+                              "(default: the paper's Table 3 nonsymmetric design)")] = None,
+    generations: Annotated[Optional[int], typer.Option("--generations", help="DE generations (default: from --budget)")] = None,
+    popsize: Annotated[int, typer.Option("--popsize", help="DE population size (total members, >= 5)")] = 25,
+    mutation: Annotated[float, typer.Option("--mutation", help="DE differential weight, (0, 2]")] = 0.9,
+    recombination: Annotated[float, typer.Option("--recombination", help="DE crossover rate, [0, 1]")] = 0.9,
+    seed: Annotated[int, typer.Option("--seed", help="random seed (same seed, same design)")] = 1,
+    workers: Annotated[Optional[int], typer.Option(
+        "--workers", help="parallel transit threads in this process (>= 1; default one per CPU)")] = None,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="dask.distributed scheduler address, e.g. tcp://HOST:8786")] = None,
+    checkpoint: Annotated[Optional[Path], typer.Option(
+        "--checkpoint", help="checkpoint file (.npz or .json), rewritten every generation")] = None,
+    resume: Annotated[Optional[Path], typer.Option(
+        "--resume", help="continue a run from its checkpoint (and keep checkpointing into it)")] = None,
+    budget: Annotated[str, typer.Option("--budget", help="quick (100 generations) | full (the paper's 500)")] = "full",
+    warm_start: Annotated[str, typer.Option(
+        "--warm-start", help="none (cold start) | linear | paper-nonlinear | linear,paper-nonlinear")] = "none",
+    x_range: Annotated[Optional[str], typer.Option(
+        "--x-range", help="search range of the stroke scale x, LOW:HIGH with 0 < LOW < HIGH (default 1e-4:0.1)")] = None,
+    sample_rate: Annotated[float, typer.Option(
+        "--sample-rate", help="samples per unit time of the DE's transits, (0, 1e4); reported Gammas use 20")] = 10.0,
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", help="design TOML file (accepted by --absorbers FILE.toml)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print the result as JSON (tables go to stderr)")] = False,
+    progress: Annotated[Optional[bool], typer.Option(
+        "--progress/--no-progress", help="progress bar on stderr (default: when stderr is a terminal)")] = None,
+    params: ParamsOpt = None,
+) -> None:
+    """Tune the seven nonlinear absorbers (f, zeta, xi_k, xi_d, x) by Differential Evolution on the transit (Table 6)."""
+    import math as _m
+
+    from .design import nonlinear as _nl
+
+    if speed is not None and speeds is not None:
+        _fail("give at most one of --speed V and --speeds v1,v2,...")
+    vs = [0.025 if speed is None else speed] if speeds is None else _speed_list(speeds, "--speeds")
+    for v in vs:
+        if not (_m.isfinite(v) and 0 < v <= 1):
+            _fail(f"{'--speeds' if speeds is not None else '--speed'} {v}: allowed range is (0, 1]")
+    if len(set(vs)) != len(vs):
+        _fail(f"--speeds {speeds}: speeds must be distinct")
+    if aggregate not in _nl.AGGREGATES:
+        _fail(f"--aggregate {aggregate!r}: allowed values are {', '.join(_nl.AGGREGATES)}")
+    w = None
+    if weights is not None:
+        w = _speed_list(weights, "--weights")
+        if len(w) != len(vs) or not all(_m.isfinite(x) and x > 0 for x in w):
+            _fail(f"--weights {weights}: give {len(vs)} positive numbers, one per design speed")
+    if budget not in _nl.BUDGETS:
+        _fail(f"--budget {budget!r}: allowed values are {', '.join(_nl.BUDGETS)}")
+    gens = _nl.BUDGETS[budget] if generations is None else generations
+    if gens < 0:
+        _fail(f"--generations {gens}: must be >= 0")
+    if popsize < 5:
+        _fail(f"--popsize {popsize}: must be >= 5")
+    if not 0 < mutation <= 2:
+        _fail(f"--mutation {mutation}: allowed range (0, 2]")
+    if not 0 <= recombination <= 1:
+        _fail(f"--recombination {recombination}: allowed range [0, 1]")
+    if workers is not None and scheduler is not None:
+        _fail("give at most one of --workers N and --scheduler ADDR")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: must be >= 1")
+    if not (0 < sample_rate < 1e4):
+        _fail(f"--sample-rate {sample_rate}: allowed range (0, 1e4)")
+    ws = [] if warm_start.strip() == "none" else [t.strip() for t in warm_start.split(",")]
+    if any(t not in _nl.WARM_STARTS for t in ws) or len(set(ws)) != len(ws):
+        _fail(f"--warm-start {warm_start!r}: allowed values are none, {', '.join(_nl.WARM_STARTS)} "
+              "or both, comma-separated")
+    space_opts = {}
+    if x_range is not None:
+        try:
+            lo, hi = (float(t) for t in x_range.split(":"))
+        except ValueError:
+            _fail(f"--x-range {x_range!r}: expected LOW:HIGH, e.g. 1e-4:0.1")
+        if not (0 < lo < hi < 100):
+            _fail(f"--x-range {x_range}: need 0 < LOW < HIGH < 100")
+        space_opts["x_range"] = (lo, hi)
+    for opt, path in (("--checkpoint", checkpoint), ("--resume", resume)):
+        if path is not None and path.suffix.lower() not in (".npz", ".json"):
+            _fail(f"{opt} {path}: the file must end in .npz or .json")
+    if resume is not None and not resume.is_file():
+        _fail(f"--resume {resume}: no such checkpoint file")
+    if from_linear is not None and not from_linear.is_file():
+        _fail(f"--from-linear {from_linear}: no such file")
+    p = _load(params, None)
+    try:
+        space = _nl.search_space(from_linear, **space_opts)
+    except _params.ParameterError as exc:
+        _fail(f"--from-linear {from_linear}: {exc}")
+    except ValueError as exc:
+        _fail(f"{'--from-linear ' + str(from_linear) if from_linear else '--x-range'}: {exc}")
+    outside = space.violations(_params.preset("paper-nonlinear"))
+    if outside:
+        typer.echo("note: the paper's Table 6 design lies outside this search box: " + "; ".join(outside[:4])
+                   + (" ..." if len(outside) > 4 else ""), err=True)
+
+    show = sys.stderr.isatty() if progress is None else progress
+    client = None
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            _fail("--scheduler needs dask.distributed (pip install 'rollerbattery[dask]')")
+        try:
+            client = Client(scheduler, timeout=15)
+        except Exception as exc:  # noqa: BLE001 - any connection failure
+            _fail(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})")
+    try:
+        result = _nl.design_nonlinear(p, vs, aggregate=aggregate, weights=w, from_linear=from_linear, space=space,
+                                      warm_start=ws, popsize=popsize, mutation=mutation,
+                                      recombination=recombination, generations=gens, seed=seed, workers=client,
+                                      threads=workers, sample_rate=sample_rate, checkpoint=checkpoint,
+                                      resume=resume, progress=show)
+    except _nl.DesignInputError as exc:
+        _fail(f"--resume {resume}: {exc}" if resume is not None and "resume" in str(exc) else str(exc))
+    finally:
+        if client is not None:
+            client.close()
+    if out is not None:
+        result.write_toml(out)
+    _nl.print_nonlinear_design(result, file=sys.stderr if as_json else None)
+    if as_json:
+        typer.echo(json.dumps(result.to_dict(), indent=1))
+    elif out is not None:
+        typer.echo(f"wrote {out}")
+
+
+@app.command()
+def compare(
+    speed: Annotated[Optional[float], typer.Option("--speed", help="vehicle speed v_T, (0, 1] (default 0.025)")] = None,
+    designs: Annotated[Optional[list[str]], typer.Option(
+        "--designs", help="our designs: TOML files (design-linear/design-nonlinear --out), comma-separated or "
+                          "repeated; compared with uncontrolled, paper Table 3 nonsym and paper Table 6")] = None,
+    plot: Annotated[Optional[Path], typer.Option(
+        "--plot", help="directory for our nonlinear design's figures (like Figs. 16-21)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
+    params: ParamsOpt = None,
+) -> None:
+    """Gamma and Mean/Max |a| at the 15 points of several designs on one transit, beside the paper's Tables 7-8."""
+    import math as _m
+
+    if speed is not None and not (_m.isfinite(speed) and 0 < speed <= 1):
+        _fail(f"--speed {speed}: allowed range is (0, 1]")
+    specs = [t.strip() for d in (designs or []) for t in d.split(",") if t.strip()]
+    for s in specs:
+        if s not in _params.PRESET_NAMES and not Path(s).is_file():
+            _fail(f"--designs {s}: neither a preset ({', '.join(_params.PRESET_NAMES)}) nor a file")
+    p = None if params is None else _load(params, None)
+    from .design.compare import compare_designs, comparison_figures, print_comparison
+
+    t0 = time.perf_counter()
+    try:
+        doc = compare_designs(specs, speed, p, keep_results=plot is not None)
+    except _params.ParameterError as exc:
+        _fail(f"--designs: {exc}")
+    if plot is not None:
+        doc["figures"] = comparison_figures(doc, plot)
+        doc.pop("_results")
+    doc["wall_s"] = time.perf_counter() - t0
+    if as_json:
+        typer.echo(json.dumps(doc, indent=1))
+        return
+    print_comparison(doc)
+    for f in doc.get("figures", []):
+        typer.echo(f"wrote {f}")
+
+
 # -- issue 7: operating-speed study (sweep, admissible-speed, mistuning): rollerbattery.study.commands ----------
 from .study.commands import register as _register_study  # noqa: E402
 

@@ -400,7 +400,8 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
            mutation: float | tuple[float, float] = 0.9, recombination: float = 0.9,
            generations: int = 350, seed: int = 0, strategy: str = "best1bin", workers=None,
            checkpoint=None, resume=None, progress: bool = False, tol: float = 0.0,
-           polish: bool = False, names: Sequence[str] | None = None) -> EvolutionResult:
+           polish: bool = False, names: Sequence[str] | None = None,
+           init: np.ndarray | None = None) -> EvolutionResult:
     """Minimize a batched objective by Differential Evolution (scipy's solver, one generation at a time).
 
     Parameters
@@ -453,6 +454,10 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
         Finish with L-BFGS-B from the best member, within the bounds; kept only if it improves.
     names : sequence of str, optional
         Parameter names, stored in the result and checkpoint.
+    init : array_like, shape (k, d), optional
+        Warm start: these k <= popsize rows (parameter units, clipped into the bounds) replace the
+        first k members of the seeded Latin-hypercube population; the random stream is the same
+        as without them. A digest of the rows is part of the settings a resume must match.
 
     Returns
     -------
@@ -487,6 +492,18 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
     settings = {"popsize": popsize, "mutation": _json_setting(mutation),
                 "recombination": _json_setting(recombination), "strategy": strategy,
                 "seed": _json_setting(seed)}
+    init_rows = None
+    if init is not None:
+        init_rows = np.atleast_2d(np.asarray(init, dtype=float))
+        if init_rows.ndim != 2 or init_rows.shape[1] != d or not 1 <= init_rows.shape[0] <= popsize:
+            raise ValueError(f"init must have shape (k, {d}) with 1 <= k <= popsize = {popsize}; "
+                             f"got {init_rows.shape}")
+        if not np.all(np.isfinite(init_rows)):
+            raise ValueError("init rows must be finite")
+        init_rows = np.clip(init_rows, b[:, 0], b[:, 1])
+        import hashlib
+
+        settings["init"] = hashlib.sha256(np.ascontiguousarray(init_rows).tobytes()).hexdigest()[:16]
 
     state = None
     if resume is not None:
@@ -499,6 +516,8 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
     try:
         rng = np.random.default_rng(seed)
         init = b[:, 0] + _lhs(d, popsize, rng) * (b[:, 1] - b[:, 0])
+        if init_rows is not None:
+            init[:len(init_rows)] = init_rows
         solver = _make_solver(evaluator, b, init, rng, strategy, mutation, recombination, tol)
         if solver.num_population_members != popsize:  # pragma: no cover - scipy contract
             raise RuntimeError("scipy did not take the explicit initial population")
@@ -580,8 +599,8 @@ def _check_compatible(path, state, bounds, settings) -> None:
     sb = np.asarray(state["bounds"], dtype=float)
     if sb.shape != bounds.shape or not np.array_equal(sb, bounds):
         diffs.append(f"bounds (checkpoint {sb.tolist()}, requested {bounds.tolist()})")
-    for k in _SETTINGS:
-        if saved.get(k) != settings[k]:
+    for k in _SETTINGS + tuple(sorted({"init"} & (set(saved) | set(settings)))):
+        if saved.get(k) != settings.get(k):
             diffs.append(f"{k} (checkpoint {saved.get(k)!r}, requested {settings[k]!r})")
     if diffs:
         raise ValueError(f"cannot resume from {path}: it was written with different settings: "

@@ -1,0 +1,838 @@
+"""Differential-Evolution design of the seven nonlinear absorbers on the vehicle transit (paper Table 6).
+
+The problem (paper section "Optimization of the nonlinear VAs", Eq. 9): 35 parameters, for each
+absorber A1..A4, B1, B2, C the linearized frequency f, the damping ratio zeta, the stiffness and
+damping nonlinearities xi_k, xi_d (Eqs. 6-7) and the stroke scale x; the masses stay those of the
+parameters (Table 2). The objective is Gamma (Eq. 9) of one vehicle transit at the design speed, or
+an aggregate (weighted mean or weighted max) of Gamma over several design speeds.
+
+Search space (:class:`SearchSpace`), derived from a linear design as in the paper (default: the
+paper's Table 3 nonsymmetric design, or ``from_linear``):
+
+* f in [f_lin / f_factor, f_lin * f_factor] intersected with ``f_range`` (default factor 2.2,
+  range [0.03, 0.40], the band of the linear FRCs),
+* zeta in [zeta_lin / zeta_factor, zeta_lin * zeta_factor] intersected with ``zeta_range``
+  (default factor 10, range [0.002, 0.12]),
+* xi_k, xi_d in ``xi_range`` = [-0.99, 0.99] (inside the open (-1, 1) of Eqs. 6-7),
+* x in ``x_range`` = [1e-4, 0.1] (configurable, positive).
+
+f, zeta and x are searched on a log10 scale (they span one to three decades); the DE vector is
+``(log10 f, log10 zeta, xi_k, xi_d, log10 x)`` per absorber. With the default linear design the
+paper's Table 6 values lie inside the box (:meth:`SearchSpace.violations` lists any that do not).
+
+Start: by default a cold start, the seeded Latin hypercube over the box (no design of the paper
+in the initial population); the published figures (docs/benchmarks.md) are cold-start runs. An
+optional warm start (``warm_start=("linear", "paper-nonlinear")``, CLI ``--warm-start``) replaces
+the first members by the linear design (xi = 0, x clipped into the box) and/or the paper's Table 6
+design; DE with greedy selection never loses its best member, so a run warm-started with Table 6
+ends no worse than Table 6 on the DE's own objective.
+
+Failures: a member whose parameters are out of range, whose integration diverges or whose step
+size collapses (at any design speed) gets the objective ``inf`` and its reason (the transit batch's
+status message, with the speed) is recorded in the evolution's ``failures``.
+
+The DE's transits use ``Solver(sample_rate=10)`` by default (Gamma differs from the default 20
+samples per unit time by about 1e-5 relative, measured in docs/benchmarks.md); every reported
+Gamma (``gamma``, ``gamma_uncontrolled``, ...) is recomputed with the default solver by
+:func:`~rollerbattery.transit.simulate.simulate_transit`, i.e. exactly what ``rollerbattery transit
+--absorbers FILE.toml`` prints.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..parameters import ABSORBER_NAMES, Absorber, Parameters, absorbers_to_toml, load_absorbers, preset
+from .evolution import EvolutionResult, evolve
+
+DESIGN_FIELDS: tuple[str, ...] = ("f", "zeta", "xi_k", "xi_d", "x")
+"""The five tuning parameters of one absorber (the transit batch's design-row order)."""
+
+LOG_FIELDS: tuple[str, ...] = ("f", "zeta", "x")
+"""Fields searched on a log10 scale."""
+
+DEFAULT_SPEED = 0.025
+DEFAULT_LINEAR = "paper-linear-nonsym"
+"""The linear design the default search box is derived from (paper Table 3, nonsymmetric load)."""
+
+PAPER_NONLINEAR = "paper-nonlinear"
+AGGREGATES: tuple[str, ...] = ("mean", "max")
+WARM_STARTS: tuple[str, ...] = ("linear", "paper-nonlinear")
+BUDGETS: dict[str, int] = {"quick": 100, "full": 500}
+"""Generations of each ``--budget`` (population 25): quick ~0.5 min, full (the paper's 500) ~2 min on 2 cores."""
+
+DE_DEFAULTS: dict[str, Any] = {"popsize": 25, "mutation": 0.9, "recombination": 0.9, "generations": 500, "seed": 1}
+"""The paper's DE settings (population 25, mutation 0.9, 500 generations), CR = 0.9 and our seed."""
+
+DE_SAMPLE_RATE = 10.0
+"""Samples per unit time of the DE's transits (the reported Gammas use the default solver)."""
+
+
+# --------------------------------------------------------------------------------------------
+# aggregation over design speeds
+
+
+def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[float] | None = None) -> np.ndarray:
+    """Combine Gamma at several design speeds into one objective per design.
+
+    Parameters
+    ----------
+    gammas : array_like, shape (N, S) or (S,)
+        Gamma (Eq. 9, nondimensional) of N designs at S speeds.
+    how : {"mean", "max"}
+        ``mean``: sum_s w_s G_s / sum_s w_s; ``max``: max_s w_s G_s.
+    weights : sequence of float, shape (S,), optional
+        Positive weights per speed (default all 1).
+
+    Returns
+    -------
+    ndarray, shape (N,) (or a 0-d array for 1-d input)
+        NaN where any speed is non-finite.
+    """
+    G = np.asarray(gammas, dtype=float)
+    S = G.shape[-1]
+    w = np.ones(S) if weights is None else np.asarray(weights, dtype=float)
+    if w.shape != (S,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValueError(f"weights must be {S} positive numbers, got {list(np.atleast_1d(w))}")
+    if how == "mean":
+        out = (G * w).sum(axis=-1) / w.sum()
+    elif how == "max":
+        out = (G * w).max(axis=-1)
+    else:
+        raise ValueError(f"aggregate {how!r}: allowed values are {', '.join(AGGREGATES)}")
+    return np.where(np.all(np.isfinite(G), axis=-1), out, np.nan)
+
+
+# --------------------------------------------------------------------------------------------
+# search space
+
+
+def _absorber_table(spec) -> dict[str, Absorber]:
+    if isinstance(spec, dict):
+        return dict(spec)
+    return load_absorbers(spec)
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """The DE box of the 35 nonlinear-absorber parameters, derived from a linear design.
+
+    Parameters
+    ----------
+    linear : dict of str to Absorber
+        The linear design (all seven sites) whose f and zeta centre the ranges.
+    f_factor : float
+        f in [f_lin / f_factor, f_lin f_factor] (> 1).
+    zeta_factor : float
+        zeta in [zeta_lin / zeta_factor, zeta_lin zeta_factor] (> 1).
+    f_range : (float, float)
+        Absolute limits of f (cycles per unit time).
+    zeta_range : (float, float)
+        Absolute limits of zeta (fraction).
+    xi_range : (float, float)
+        Limits of xi_k and xi_d, inside (-1, 1).
+    x_range : (float, float)
+        Limits of the stroke scale x (nondimensional length, > 0).
+    """
+
+    linear: dict[str, Absorber]
+    f_factor: float = 2.2
+    zeta_factor: float = 10.0
+    f_range: tuple[float, float] = (0.03, 0.40)
+    zeta_range: tuple[float, float] = (0.002, 0.12)
+    xi_range: tuple[float, float] = (-0.99, 0.99)
+    x_range: tuple[float, float] = (1e-4, 0.1)
+
+    def __post_init__(self) -> None:
+        missing = [a for a in ABSORBER_NAMES if a not in self.linear]
+        if missing:
+            raise ValueError(f"the linear design lacks absorbers {', '.join(missing)} (all of "
+                             f"{', '.join(ABSORBER_NAMES)} are needed)")
+        if not (self.f_factor > 1 and self.zeta_factor > 1):
+            raise ValueError("f_factor and zeta_factor must be > 1")
+        for name, (lo, hi), (a, b) in (("f_range", self.f_range, (0, 100)), ("zeta_range", self.zeta_range, (0, 10)),
+                                       ("xi_range", self.xi_range, (-1, 1)), ("x_range", self.x_range, (0, 100))):
+            if not (a < lo < hi < b) or not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"{name} = ({lo}, {hi}): need {a} < low < high < {b}")
+        for a in ABSORBER_NAMES:
+            for f, (lo, hi) in (("f", self.f_range), ("zeta", self.zeta_range)):
+                v = getattr(self.linear[a], f)
+                if not lo <= v <= hi:
+                    raise ValueError(f"the linear design's {f}_{a} = {v} lies outside {f}_range [{lo}, {hi}]")
+
+    @property
+    def names(self) -> list[str]:
+        """Parameter names ``f_A1, zeta_A1, xi_k_A1, xi_d_A1, x_A1, f_A2, ...`` (physical units)."""
+        return [f"{f}_{a}" for a in ABSORBER_NAMES for f in DESIGN_FIELDS]
+
+    @property
+    def search_names(self) -> list[str]:
+        """Names of the DE coordinates, ``log10_f_A1, log10_zeta_A1, xi_k_A1, ...``."""
+        return [f"log10_{f}_{a}" if f in LOG_FIELDS else f"{f}_{a}" for a in ABSORBER_NAMES for f in DESIGN_FIELDS]
+
+    def physical_bounds(self) -> np.ndarray:
+        """Bounds of the design rows, shape (35, 2): [low, high] of f, zeta, xi_k, xi_d, x per absorber."""
+        rows = []
+        for a in ABSORBER_NAMES:
+            lin = self.linear[a]
+            rows.append((max(self.f_range[0], lin.f / self.f_factor), min(self.f_range[1], lin.f * self.f_factor)))
+            rows.append((max(self.zeta_range[0], lin.zeta / self.zeta_factor),
+                         min(self.zeta_range[1], lin.zeta * self.zeta_factor)))
+            rows += [self.xi_range, self.xi_range, self.x_range]
+        return np.array(rows, dtype=float)
+
+    def bounds(self) -> np.ndarray:
+        """Bounds of the DE coordinates (log10 for f, zeta, x), shape (35, 2)."""
+        return self.from_rows(self.physical_bounds().T).T
+
+    def _log_mask(self) -> np.ndarray:
+        return np.array([f in LOG_FIELDS for _ in ABSORBER_NAMES for f in DESIGN_FIELDS])
+
+    def to_rows(self, Z: np.ndarray) -> np.ndarray:
+        """Design rows (f, zeta, xi_k, xi_d, x per absorber) of DE coordinates.
+
+        Parameters
+        ----------
+        Z : array_like, shape (N, 35) or (35,)
+            DE coordinates.
+
+        Returns
+        -------
+        ndarray, same shape
+        """
+        Z = np.array(Z, dtype=float)
+        m = self._log_mask()
+        Z[..., m] = 10.0 ** Z[..., m]
+        return Z
+
+    def from_rows(self, X: np.ndarray) -> np.ndarray:
+        """DE coordinates of design rows (inverse of :meth:`to_rows`).
+
+        Parameters
+        ----------
+        X : array_like, shape (N, 35) or (35,)
+            Design rows; f, zeta and x must be positive.
+
+        Returns
+        -------
+        ndarray, same shape
+        """
+        X = np.array(X, dtype=float)
+        m = self._log_mask()
+        X[..., m] = np.log10(X[..., m])
+        return X
+
+    def row(self, absorbers: dict[str, Absorber]) -> np.ndarray:
+        """Design row, shape (35,), of an absorber table (all seven sites).
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber
+            The design.
+
+        Returns
+        -------
+        ndarray, shape (35,)
+        """
+        return np.array([getattr(absorbers[a], f) for a in ABSORBER_NAMES for f in DESIGN_FIELDS], dtype=float)
+
+    def absorbers(self, row: np.ndarray, masses: dict[str, float]) -> dict[str, Absorber]:
+        """Absorber table of a design row.
+
+        Parameters
+        ----------
+        row : array_like, shape (35,)
+            Design row.
+        masses : dict of str to float
+            Absorber masses m_n (Table 2).
+
+        Returns
+        -------
+        dict of str to Absorber
+        """
+        row = np.asarray(row, dtype=float)
+        return {a: Absorber(mass=float(masses[a]), **{f: float(row[5 * k + j]) for j, f in enumerate(DESIGN_FIELDS)})
+                for k, a in enumerate(ABSORBER_NAMES)}
+
+    def violations(self, absorbers: dict[str, Absorber]) -> list[str]:
+        """The parameters of a design outside the box, as text (empty: inside).
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber
+            The design (all seven sites).
+
+        Returns
+        -------
+        list of str
+        """
+        b = self.physical_bounds()
+        r = self.row(absorbers)
+        return [f"{n} = {v:g} outside [{lo:g}, {hi:g}]" for n, v, (lo, hi) in zip(self.names, r, b)
+                if not lo <= v <= hi]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data description: settings and the physical bounds per parameter."""
+        return {"f_factor": self.f_factor, "zeta_factor": self.zeta_factor, "f_range": list(self.f_range),
+                "zeta_range": list(self.zeta_range), "xi_range": list(self.xi_range), "x_range": list(self.x_range),
+                "log10": list(LOG_FIELDS),
+                "linear": {a: {"f": self.linear[a].f, "zeta": self.linear[a].zeta} for a in ABSORBER_NAMES},
+                "bounds": {n: [float(lo), float(hi)] for n, (lo, hi) in zip(self.names, self.physical_bounds())}}
+
+
+def search_space(from_linear=None, **options) -> SearchSpace:
+    """The search box around a linear design.
+
+    Parameters
+    ----------
+    from_linear : str, Path or dict, optional
+        The linear design: a preset name, a design TOML file (``design-linear --out``) or an
+        absorber table; default the paper's Table 3 nonsymmetric design.
+    **options
+        Other :class:`SearchSpace` fields (``f_factor``, ``zeta_factor``, ``f_range``,
+        ``zeta_range``, ``xi_range``, ``x_range``).
+
+    Returns
+    -------
+    SearchSpace
+    """
+    return SearchSpace(_absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear), **options)
+
+
+# --------------------------------------------------------------------------------------------
+# the batched objective (picklable: process pools and dask workers build their batches lazily)
+
+_BATCHES: dict[str, Any] = {}
+"""Per-process cache of prepared TransitBatch objects, keyed by a digest of what defines them."""
+
+
+class NonlinearObjective:
+    """Batched DE objective: Gamma (or its aggregate over speeds) of rows of DE coordinates.
+
+    Holds only plain data (parameters as JSON, speeds, solver fields), so it pickles; each process
+    builds its :class:`~rollerbattery.transit.batch.TransitBatch` objects once, on first use.
+
+    Parameters
+    ----------
+    params : Parameters
+        Model parameters with the reference absorbers installed at all seven sites (their masses
+        are the designs' masses; their tuning only sets the exponential operators).
+    space : SearchSpace
+        Maps DE coordinates to design rows.
+    speeds : sequence of float
+        Design speeds v_T (nondimensional, > 0).
+    aggregate : {"mean", "max"}
+        How Gamma at several speeds is combined (:func:`aggregate_gamma`).
+    weights : sequence of float, optional
+        Positive weight per speed.
+    solver : Solver, optional
+        Transit solver (default ``Solver(sample_rate=DE_SAMPLE_RATE)``); method ``etd4``.
+    threads : int, optional
+        Threads of each batch evaluation (default: one per CPU).
+    """
+
+    def __init__(self, params: Parameters, space: SearchSpace, speeds: Sequence[float] = (DEFAULT_SPEED,),
+                 aggregate: str = "mean", weights: Sequence[float] | None = None, solver=None,
+                 threads: int | None = None) -> None:
+        from ..transit.simulate import Solver
+
+        missing = [a for a in ABSORBER_NAMES if a not in params.absorbers]
+        if missing:
+            raise ValueError(f"params must install all seven absorbers; missing {', '.join(missing)}")
+        self.params_json = params.model_dump_json()
+        self.space = space
+        self.speeds = tuple(float(v) for v in speeds)
+        if not self.speeds or not all(0 < v <= 1 for v in self.speeds):
+            raise ValueError(f"speeds must be in (0, 1]; got {list(self.speeds)}")
+        if aggregate not in AGGREGATES:
+            raise ValueError(f"aggregate {aggregate!r}: allowed values are {', '.join(AGGREGATES)}")
+        self.aggregate = aggregate
+        self.weights = None if weights is None else tuple(float(w) for w in weights)
+        aggregate_gamma(np.ones(len(self.speeds)), aggregate, self.weights)  # validates the weights
+        solver = solver or Solver(sample_rate=DE_SAMPLE_RATE)
+        self.solver_fields = dataclasses.asdict(solver)
+        self.threads = threads
+
+    def __getstate__(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+    def _key(self, speed: float) -> str:
+        return hashlib.sha256(f"{self.params_json}|{speed!r}|{sorted(self.solver_fields.items())}".encode()).hexdigest()
+
+    def batches(self) -> list:
+        """The prepared transit batches, one per speed (built once per process)."""
+        from ..transit.batch import TransitBatch
+        from ..transit.simulate import Solver
+
+        out = []
+        for v in self.speeds:
+            k = self._key(v)
+            if k not in _BATCHES:
+                p = Parameters.model_validate_json(self.params_json)
+                _BATCHES[k] = TransitBatch(p, v, Solver(**self.solver_fields))
+            out.append(_BATCHES[k])
+        return out
+
+    def gammas(self, X: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+        """Gamma of design rows at every speed.
+
+        Parameters
+        ----------
+        X : array_like, shape (N, 35)
+            Design rows (physical units).
+
+        Returns
+        -------
+        gammas : ndarray, shape (N, S)
+            NaN for a failed member at that speed.
+        reasons : list of (str or None), length N
+            The first failure of each row (with its speed), None if it succeeded everywhere.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        G = np.full((X.shape[0], len(self.speeds)), np.nan)
+        reasons: list[str | None] = [None] * X.shape[0]
+        for s, (v, batch) in enumerate(zip(self.speeds, self.batches())):
+            r = batch.evaluate(X, threads=self.threads)
+            G[:, s] = np.where(r.status == 0, r.gamma, np.nan)
+            for i in np.flatnonzero(r.status != 0):
+                if reasons[i] is None:
+                    reasons[i] = f"v_T = {v:g}: {r.messages[i]}"
+        return G, reasons
+
+    def __call__(self, Z: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+        """Objective of DE coordinates: (values (N,), reasons), ``inf`` for failures.
+
+        Parameters
+        ----------
+        Z : array_like, shape (N, 35)
+            DE coordinates (log10 for f, zeta, x).
+
+        Returns
+        -------
+        values : ndarray, shape (N,)
+        reasons : list of (str or None)
+        """
+        G, reasons = self.gammas(self.space.to_rows(np.atleast_2d(Z)))
+        val = aggregate_gamma(G, self.aggregate, self.weights)
+        for i in np.flatnonzero(~np.isfinite(val)):
+            if reasons[i] is None:
+                reasons[i] = "Gamma not finite"
+        return np.where(np.isfinite(val), val, np.inf), reasons
+
+    def evaluate_batch(self, Z: np.ndarray) -> np.ndarray:
+        """Objective values only (``inf`` for failures).
+
+        Parameters
+        ----------
+        Z : array_like, shape (N, 35)
+            DE coordinates.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+        """
+        return self(Z)[0]
+
+
+# --------------------------------------------------------------------------------------------
+# the result
+
+
+def _num(v):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+@dataclass(frozen=True)
+class NonlinearDesign:
+    """Result of :func:`design_nonlinear`.
+
+    Attributes
+    ----------
+    absorbers : dict of str to Absorber
+        Our design (masses of the parameters).
+    speeds : tuple of float
+        Design speeds.
+    aggregate : str
+        ``mean`` or ``max`` (irrelevant for one speed).
+    weights : tuple of float or None
+        Weights per speed.
+    gamma_by_speed : dict of str to tuple of float
+        Gamma (Eq. 9, default solver) at each design speed of ``ours``, ``uncontrolled``,
+        ``paper_nonlinear`` (Table 6), ``paper_linear`` (Table 3 nonsymmetric) and, when a linear
+        design was given, ``linear_ours``.
+    gamma_objective : float
+        The DE's best objective (its own solver settings).
+    evolution : EvolutionResult
+        The DE run, in DE coordinates (log10 f, log10 zeta, xi_k, xi_d, log10 x).
+    space : SearchSpace
+        The search box.
+    warm_start : tuple of str
+        Designs seeded into the initial population.
+    linear_given : bool
+        Whether the box came from a user's linear design (``gamma_linear_ours`` reported).
+    """
+
+    absorbers: dict[str, Absorber]
+    speeds: tuple[float, ...]
+    aggregate: str
+    weights: tuple[float, ...] | None
+    gamma_by_speed: dict[str, tuple[float, ...]]
+    gamma_objective: float
+    evolution: EvolutionResult
+    space: SearchSpace
+    warm_start: tuple[str, ...] = ()
+    linear_given: bool = False
+    params_json: str = field(default="", repr=False)
+
+    def _agg(self, key: str) -> float:
+        return float(aggregate_gamma(np.asarray(self.gamma_by_speed[key]), self.aggregate, self.weights))
+
+    @property
+    def gamma(self) -> float:
+        """Gamma of our design (aggregated over the design speeds), default solver."""
+        return self._agg("ours")
+
+    @property
+    def gamma_uncontrolled(self) -> float:
+        """Gamma without absorbers (aggregated)."""
+        return self._agg("uncontrolled")
+
+    @property
+    def gamma_paper_nonlinear(self) -> float:
+        """Gamma of the paper's Table 6 design in our model (aggregated)."""
+        return self._agg("paper_nonlinear")
+
+    @property
+    def gamma_paper_linear(self) -> float:
+        """Gamma of the paper's Table 3 nonsymmetric design in our model (aggregated)."""
+        return self._agg("paper_linear")
+
+    @property
+    def gamma_linear_ours(self) -> float | None:
+        """Gamma of the linear design the box came from (only when one was given)."""
+        return self._agg("linear_ours") if "linear_ours" in self.gamma_by_speed else None
+
+    @property
+    def history(self) -> np.ndarray:
+        """Best objective after each generation, shape (generations + 1,)."""
+        return self.evolution.history
+
+    def normalized_history(self) -> np.ndarray:
+        """History divided by its first value (the paper's Fig. 15)."""
+        return self.evolution.normalized_history()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``design-nonlinear --json`` document.
+
+        Keys: ``absorbers`` {NAME: {f, zeta, xi_k, xi_d, x}}, ``gamma``, ``gamma_uncontrolled``,
+        ``gamma_paper_nonlinear``, ``gamma_paper_linear``, ``gamma_linear_ours`` (only when a linear
+        design was given), ``generations``, ``wall_s`` (DE wall time summed over resumptions, s).
+        With several design speeds also ``speeds``, ``aggregate``, ``weights`` and
+        ``gamma_by_speed`` ({design: [Gamma at each speed]}); the ``gamma*`` values are then the
+        aggregates. Non-finite numbers become ``None``.
+        """
+        d: dict[str, Any] = {
+            "absorbers": {n: {f: float(getattr(a, f)) for f in DESIGN_FIELDS} for n, a in self.absorbers.items()},
+            "gamma": _num(self.gamma), "gamma_uncontrolled": _num(self.gamma_uncontrolled),
+            "gamma_paper_nonlinear": _num(self.gamma_paper_nonlinear),
+            "gamma_paper_linear": _num(self.gamma_paper_linear)}
+        if self.linear_given:
+            d["gamma_linear_ours"] = _num(self.gamma_linear_ours)
+        d["generations"] = int(self.evolution.generations)
+        d["wall_s"] = float(self.evolution.wall_s)
+        if len(self.speeds) > 1:
+            d["speeds"] = list(self.speeds)
+            d["aggregate"] = self.aggregate
+            d["weights"] = None if self.weights is None else list(self.weights)
+            d["gamma_by_speed"] = {k: [_num(g) for g in v] for k, v in self.gamma_by_speed.items()}
+        return d
+
+    def details(self) -> dict[str, Any]:
+        """Everything else: search box, warm start, DE objective, convergence history, failures."""
+        ev = self.evolution
+        return {"speeds": list(self.speeds), "aggregate": self.aggregate,
+                "weights": None if self.weights is None else list(self.weights),
+                "gamma_by_speed": {k: [_num(g) for g in v] for k, v in self.gamma_by_speed.items()},
+                "gamma_objective": _num(self.gamma_objective), "warm_start": list(self.warm_start),
+                "search_space": self.space.to_dict(), "history": [_num(v) for v in ev.history],
+                "normalized_history": [_num(v) for v in ev.normalized_history()], "nfev": ev.nfev,
+                "n_failures": ev.n_failures, "failures": ev.failures[:100]}
+
+    def to_toml(self) -> str:
+        """Design file with ``[absorbers.<site>]`` tables (read by ``--absorbers FILE.toml``)."""
+        return absorbers_to_toml(self.absorbers)
+
+    def write_toml(self, path) -> Path:
+        """Write :meth:`to_toml` to ``path``.
+
+        Parameters
+        ----------
+        path : str or Path
+            Destination (parent directories are created).
+
+        Returns
+        -------
+        Path
+        """
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.to_toml(), encoding="utf-8")
+        return path
+
+    def plot(self, kind: str = "convergence", path=None, speed: float | None = None):
+        """Convergence of the DE (paper Fig. 15), or our design's transit (Figs. 16-21).
+
+        Parameters
+        ----------
+        kind : {"convergence", "acceleration", "cycles"}
+            ``convergence``: best Gamma per generation over the initial best; ``acceleration`` /
+            ``cycles``: :meth:`TransitResult.plot` of our design (uncontrolled behind).
+        path : str or Path, optional
+            Save the figure there.
+        speed : float, optional
+            Speed of the transit figures (default the first design speed).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        if kind == "convergence":
+            import matplotlib
+
+            if path is not None:
+                matplotlib.use("Agg", force=False)
+            import matplotlib.pyplot as plt
+
+            fig, ax = plt.subplots(figsize=(6, 3.5))
+            ax.plot(np.arange(len(self.history)), self.normalized_history(), lw=1.2)
+            ax.set_xlabel("generation")
+            ax.set_ylabel("Gamma / Gamma(initial best)")
+            ax.set_title("DE convergence of the nonlinear design (cf. paper Fig. 15)")
+            ax.grid(alpha=0.3)
+            fig.tight_layout()
+            if path is not None:
+                fig.savefig(path, dpi=110)
+                plt.close(fig)
+            return fig
+        from ..transit.simulate import simulate_transit
+
+        p = Parameters.model_validate_json(self.params_json) if self.params_json else Parameters()
+        v = self.speeds[0] if speed is None else speed
+        res = simulate_transit(p, v, absorbers=self.absorbers)
+        ref = simulate_transit(p, v, absorbers="none") if kind == "acceleration" else None
+        return res.plot(kind=kind, reference=ref, path=path)
+
+
+# --------------------------------------------------------------------------------------------
+# the run
+
+
+class DesignInputError(ValueError):
+    """A nonlinear design run was refused before it started (bad option or foreign checkpoint)."""
+
+
+def _masses(params: Parameters, linear: dict[str, Absorber]) -> dict[str, float]:
+    return {a: (params.absorbers[a].mass if a in params.absorbers else linear[a].mass) for a in ABSORBER_NAMES}
+
+
+def gammas_default_solver(params: Parameters, designs: dict[str, dict[str, Absorber] | None],
+                          speeds: Sequence[float]) -> dict[str, tuple[float, ...]]:
+    """Gamma of several designs at several speeds with the default solver (:func:`simulate_transit`).
+
+    Parameters
+    ----------
+    params : Parameters
+        Model parameters (their absorbers are replaced by each design).
+    designs : dict of str to (absorber table or None)
+        Label -> design; ``None`` means no absorbers.
+    speeds : sequence of float
+        Vehicle speeds v_T.
+
+    Returns
+    -------
+    dict of str to tuple of float
+        Label -> Gamma per speed (NaN for a failed transit).
+    """
+    from ..transit.simulate import simulate_transit
+
+    out = {}
+    for label, table in designs.items():
+        vals = []
+        for v in speeds:
+            r = simulate_transit(params, v, absorbers="none" if table is None else table)
+            vals.append(float(r.gamma) if r.ok else math.nan)
+        out[label] = tuple(vals)
+    return out
+
+
+def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] | float = DEFAULT_SPEED, *,
+                     aggregate: str = "mean", weights: Sequence[float] | None = None, from_linear=None,
+                     space: SearchSpace | None = None, warm_start: Sequence[str] = (),
+                     popsize: int = 25, mutation: float = 0.9, recombination: float = 0.9, generations: int = 500,
+                     seed: int = 1, workers=None, threads: int | None = None,
+                     sample_rate: float = DE_SAMPLE_RATE, checkpoint=None, resume=None,
+                     progress: bool = False) -> NonlinearDesign:
+    """Tune the seven nonlinear absorbers by Differential Evolution on the transit (paper Table 6).
+
+    Parameters
+    ----------
+    params : Parameters, optional
+        Model parameters (default: the defaults). Absorber masses: those installed, else the
+        linear design's (Table 2).
+    speeds : float or sequence of float
+        Design speed(s) v_T (nondimensional, in (0, 1]); default 0.025.
+    aggregate : {"mean", "max"}
+        Combination of Gamma over several speeds (:func:`aggregate_gamma`).
+    weights : sequence of float, optional
+        Positive weight per speed.
+    from_linear : str, Path or dict, optional
+        Linear design the box is derived from (preset, TOML file or table); default the paper's
+        Table 3 nonsymmetric design. When given, its Gamma is reported as ``gamma_linear_ours``.
+    space : SearchSpace, optional
+        A ready box (overrides ``from_linear`` for the box).
+    warm_start : sequence of {"linear", "paper-nonlinear"}
+        Designs placed in the initial population; default empty (cold start).
+    popsize, mutation, recombination, generations, seed
+        DE settings (:func:`~rollerbattery.design.evolution.evolve`); defaults the paper's
+        (25, 0.9, CR 0.9, 500) and seed 1.
+    workers : None, int, map-like or dask Client
+        ``None``: each generation is one threaded batch in this process (fastest on one machine).
+        Otherwise passed to ``evolve`` (process pool, executor, dask client); the result is the same.
+    threads : int, optional
+        Threads per batch evaluation (default: one per CPU).
+    sample_rate : float
+        Samples per unit time of the DE's transits (the reported Gammas use the default solver).
+    checkpoint : str or Path, optional
+        ``.npz`` or ``.json`` file rewritten atomically every generation.
+    resume : str or Path, optional
+        Checkpoint to continue from (checkpointing continues into it unless ``checkpoint`` is given).
+    progress : bool
+        Progress bar (generation, best Gamma, ETA) on stderr.
+
+    Returns
+    -------
+    NonlinearDesign
+
+    Raises
+    ------
+    DesignInputError
+        Bad options or an incompatible checkpoint.
+    """
+    from ..transit.simulate import Solver
+    from .linear import DesignInputError as _LinErr
+    from .linear import check_resume
+
+    params = Parameters() if params is None else params
+    speeds = (float(speeds),) if np.isscalar(speeds) else tuple(float(v) for v in speeds)
+    try:
+        linear_tab = _absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear)
+        space = space or SearchSpace(linear_tab)
+        bad = [w for w in warm_start if w not in WARM_STARTS]
+        if bad:
+            raise ValueError(f"warm_start {bad}: allowed values are {', '.join(WARM_STARTS)}")
+        masses = _masses(params, space.linear)
+        base = params.with_absorbers({a: Absorber(mass=masses[a], f=space.linear[a].f, zeta=space.linear[a].zeta)
+                                      for a in ABSORBER_NAMES})
+        objective = NonlinearObjective(base, space, speeds, aggregate, weights, Solver(sample_rate=sample_rate),
+                                       threads)
+    except ValueError as exc:
+        raise DesignInputError(str(exc)) from None
+    bounds = space.bounds()
+    init = None
+    seeds = {"linear": space.linear, "paper-nonlinear": preset(PAPER_NONLINEAR)}
+    if warm_start:
+        rows = []
+        for w in warm_start:
+            r = space.row(seeds[w]).copy()
+            r[4::5] = np.clip(r[4::5], *space.x_range)  # x of a linear design is irrelevant
+            rows.append(space.from_rows(r))
+        init = np.array(rows)
+    if resume is not None:
+        try:
+            check_resume(objective, bounds, resume)
+        except _LinErr as exc:
+            raise DesignInputError(str(exc)) from None
+        if checkpoint is None:
+            checkpoint = resume
+    try:
+        evo = evolve(objective, bounds, popsize=popsize, mutation=mutation,
+                     recombination=recombination, generations=generations, seed=seed, workers=workers,
+                     checkpoint=checkpoint, resume=resume, progress=progress, names=space.search_names, init=init)
+    except ValueError as exc:
+        if str(exc).startswith("cannot resume"):
+            raise DesignInputError(str(exc)) from None
+        raise
+    ours = space.absorbers(space.to_rows(evo.x), masses)
+    designs: dict[str, Any] = {"ours": ours, "uncontrolled": None, "paper_nonlinear": preset(PAPER_NONLINEAR),
+                               "paper_linear": preset(DEFAULT_LINEAR)}
+    if from_linear is not None:
+        designs["linear_ours"] = {a: Absorber(mass=masses[a], f=linear_tab[a].f, zeta=linear_tab[a].zeta,
+                                              xi_k=linear_tab[a].xi_k, xi_d=linear_tab[a].xi_d, x=linear_tab[a].x)
+                                  for a in ABSORBER_NAMES}
+    gby = gammas_default_solver(params, designs, speeds)
+    return NonlinearDesign(absorbers=ours, speeds=speeds, aggregate=aggregate,
+                           weights=None if weights is None else tuple(float(w) for w in weights),
+                           gamma_by_speed=gby, gamma_objective=float(evo.fun), evolution=evo, space=space,
+                           warm_start=tuple(warm_start), linear_given=from_linear is not None,
+                           params_json=params.model_dump_json())
+
+
+__all__ = ["DESIGN_FIELDS", "LOG_FIELDS", "DEFAULT_SPEED", "DEFAULT_LINEAR", "AGGREGATES", "WARM_STARTS", "BUDGETS",
+           "DE_DEFAULTS", "DE_SAMPLE_RATE", "aggregate_gamma", "SearchSpace", "search_space", "NonlinearObjective",
+           "NonlinearDesign", "DesignInputError", "gammas_default_solver", "design_nonlinear"]
+
+
+def print_nonlinear_design(design: NonlinearDesign, file=None) -> None:
+    """Our tuning beside the paper's Table 6, and the Gammas of the compared designs.
+
+    Parameters
+    ----------
+    design : NonlinearDesign
+        The result.
+    file : file-like, optional
+        Where to print (default stdout).
+    """
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console(width=140, file=file, markup=False, highlight=False)
+    paper = preset(PAPER_NONLINEAR)
+    tab = Table(title="Optimal nonlinear absorbers beside the paper's Table 6")
+    for c in ("absorber", "f", "Table 6", "zeta %", "Table 6", "xi_k", "Table 6", "xi_d", "Table 6", "x", "Table 6"):
+        tab.add_column(c, justify="right")
+    for n, a in design.absorbers.items():
+        q = paper[n]
+        tab.add_row(n, f"{a.f:.4f}", f"{q.f:.3f}", f"{100 * a.zeta:.2f}", f"{100 * q.zeta:.2f}", f"{a.xi_k:+.3f}",
+                    f"{q.xi_k:+.2f}", f"{a.xi_d:+.3f}", f"{q.xi_d:+.2f}", f"{a.x:.4g}", f"{q.x:.4g}")
+    con.print(tab)
+    speeds = ", ".join(f"{v:g}" for v in design.speeds)
+    agg = f" ({design.aggregate} over v_T = {speeds})" if len(design.speeds) > 1 else f" at v_T = {speeds}"
+    rows = [("ours", design.gamma), ("uncontrolled", design.gamma_uncontrolled),
+            ("paper Table 6 (nonlinear)", design.gamma_paper_nonlinear),
+            ("paper Table 3 nonsym (linear)", design.gamma_paper_linear)]
+    if design.linear_given:
+        rows.append(("our linear design (--from-linear)", design.gamma_linear_ours))
+    t = Table(title=f"Gamma (Eq. 9){agg}, default solver")
+    for c in ("design", "Gamma", "ratio to uncontrolled") + tuple(f"v_T = {v:g}" for v in design.speeds
+                                                                  if len(design.speeds) > 1):
+        t.add_column(c, justify="right")
+    keys = ["ours", "uncontrolled", "paper_nonlinear", "paper_linear", "linear_ours"]
+    for (label, g), key in zip(rows, keys):
+        extra = [f"{x:.5g}" for x in design.gamma_by_speed[key]] if len(design.speeds) > 1 else []
+        t.add_row(label, f"{g:.5g}", f"{g / design.gamma_uncontrolled:.4f}", *extra)
+    con.print(t)
+    ev = design.evolution
+    con.print(f"{ev.generations} generations x {len(ev.population)} members, {ev.nfev} transits "
+              f"({ev.n_failures} failed, penalized), DE wall time {ev.wall_s:.1f} s; warm start: "
+              f"{', '.join(design.warm_start) or 'none (cold start)'}; DE objective {design.gamma_objective:.6g} "
+              f"(DE solver)")
+
+
+__all__ += ["print_nonlinear_design"]
