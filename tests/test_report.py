@@ -182,3 +182,116 @@ def test_model_choices_fall_back_to_the_shipped_copy(monkeypatch, tmp_path):
     monkeypatch.setattr(rh, "MODEL_MD_REPO", tmp_path / "absent.md")
     text, source = rh.model_choices()
     assert "package" in source and text.startswith("# The roller-battery model")
+
+
+# -- the stages of the absorber laws, the transits and the animation ------------------------------------
+def test_absorber_laws_stage(tmp_path):
+    stages = [s for s in STAGES if s.name == "absorber_laws"]
+    doc = run_reproduction(tmp_path, Budget("tiny"), stages=stages)
+    st = doc["stages"]["absorber_laws"]
+    assert st["status"] == "ok", st["message"]
+    limits, cycles = st["tables"]
+    assert all(r["within"] is True for r in limits["rows"])  # Eqs. 6-7 limits: k(1 - xi_k), k, d(1 - xi_d), d
+    assert {f["paper_ref"] for f in st["figures"]} == {"Fig. 3", "Fig. 4"}
+    assert all((tmp_path / f["path"]).stat().st_size > 10_000 for f in st["figures"])
+    # softening (xi_k < 0) stiffens small strokes: the secant stiffness falls with the amplitude
+    soft = [c for c in st["data"]["cycles"] if c["figure"] == "Fig. 3" and c["panel"] == "top"]
+    assert [c["amplitude"] for c in soft] == [0.25, 0.5, 1.0]
+    assert soft[0]["secant_stiffness"] > soft[1]["secant_stiffness"] > soft[2]["secant_stiffness"]
+    # xi_d > 0 pinches the loop: less dissipation than xi_d < 0 at the same amplitude
+    d = {(c["figure"], c["panel"], c["amplitude"]): c["dissipated_per_cycle"] for c in st["data"]["cycles"]}
+    assert d[("Fig. 3", "bottom", 1.0)] < d[("Fig. 3", "top", 1.0)]
+    assert all(r["paper"] is None for r in cycles["rows"])
+
+
+@pytest.fixture(scope="module")
+def transit_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("transit")
+    names = ("transit_uncontrolled", "transit_controlled", "animation")
+    doc = run_reproduction(out, Budget("tiny", animation_frames=6), stages=[s for s in STAGES if s.name in names])
+    return out, doc
+
+
+def test_transit_uncontrolled_stage_meets_issue_4(transit_run):
+    out, doc = transit_run
+    st = doc["stages"]["transit_uncontrolled"]
+    assert st["status"] == "ok", st["message"]
+    t8, t7, gamma = st["tables"]
+    assert t8["paper_ref"] == "Table 8" and len(t8["rows"]) == 15
+    assert all(r["tolerance"] == 0.3 and r["within"] is True for r in t8["rows"]), t8["rows"]
+    assert t7["paper_ref"] == "Table 7" and all(r["tolerance"] is None and r["paper"] for r in t7["rows"])
+    assert st["data"]["largest_roller_peak"] == "P8"
+    assert gamma["rows"][0]["ours"] > 0
+    assert all((out / p).exists() for p in st["netcdf"])
+
+
+def test_transit_controlled_stage(transit_run):
+    out, doc = transit_run
+    st = doc["stages"]["transit_controlled"]
+    assert st["status"] == "ok", st["message"]
+    refs = [f["paper_ref"] for f in st["figures"]]
+    assert {f"Fig. {i}" for i in range(16, 22)} <= set(refs)
+    assert all((out / f["path"]).exists() for f in st["figures"])
+    cmp = [t for t in st["tables"] if t["paper_ref"] in ("Table 7", "Table 8")]
+    assert len(cmp) == 4 and all(len(t["rows"]) == 15 for t in cmp)
+    assert all(r["tolerance"] is None for t in cmp for r in t["rows"])  # no issue states one
+    flagged = [(t["paper_ref"], r["quantity"]) for t in cmp for r in t["rows"] if r["extra"].get("paper cell")]
+    assert sorted(q for _, q in flagged) == ["B1: Max(|a|) \u2020", "B1: Max(|a|) \u2020", "B2: Max(|a|) \u2020",
+                                            "B2: Max(|a|) \u2020"]
+    assert {ref for ref, _ in flagged} == {"Table 8"}
+    d = st["data"]
+    # the paper's ordering of Gamma: nonlinear < linear < uncontrolled
+    assert d["paper-nonlinear"]["gamma"] < d["paper-linear-nonsym"]["gamma"] < d["gamma_uncontrolled"]
+    assert "ours-nonlinear" not in d  # no design_nonlinear stage ran
+
+
+def test_transit_controlled_uses_our_designs_when_present(tmp_path):
+    """A design_nonlinear stage that ran is picked up (here: a stand-in holding the Table 6 values)."""
+    from rollerbattery.parameters import Parameters, preset
+    from rollerbattery.report import Context
+    from rollerbattery.report_stages import transit_controlled
+
+    t6 = {a: {k: getattr(v, k) for k in ("f", "zeta", "xi_k", "xi_d", "x")} for a, v in preset("paper-nonlinear").items()}
+    ctx = Context(out=tmp_path, params=Parameters(), params_path=None, budget=Budget("tiny"))
+    ctx.results["design_nonlinear"] = StageResult(data={"absorbers": t6}, name="design_nonlinear")
+    res = transit_controlled(ctx)
+    d = res.data
+    assert d["ours-nonlinear"]["gamma"] == pytest.approx(d["paper-nonlinear"]["gamma"], rel=1e-12)
+    acc = [t for t in res.tables if t.title.startswith("Issue 5")]
+    assert len(acc) == 1 and acc[0].rows[0].within is True
+    assert any("our nonlinear design" in f.caption for f in res.figures)
+
+
+def test_animation_stage(transit_run):
+    from PIL import Image
+
+    out, doc = transit_run
+    st = doc["stages"]["animation"]
+    assert st["status"] == "ok", st["message"]
+    (fig,) = st["figures"]
+    gif = out / fig["path"]
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames == 6
+    assert st["data"]["scale"] >= 1 and f"x{st['data']['scale']:g}" in fig["caption"]
+    assert gif.stat().st_size < 3e6
+
+
+def test_animation_geometry():
+    """The drawing's reference configuration is the model's, and the magnification scales displacements."""
+    import numpy as np
+
+    from rollerbattery.parameters import Parameters
+    from rollerbattery.report_animation import TransitGeometry, choose_scale
+    from rollerbattery.report_stages import transit
+
+    p = Parameters().with_absorbers(None)
+    g = TransitGeometry(transit(p), p)
+    f0, f1, f5 = g.frame(100, 0.0), g.frame(100, 1.0), g.frame(100, 5.0)
+    P0 = dict(zip(g.names, f0["points"]))
+    assert np.allclose(P0["C"], 0.0) and np.allclose(g.world(g.ref), f0["points"])
+    assert np.allclose(f5["points"] - f0["points"], 5 * (f1["points"] - f0["points"]))
+    assert np.allclose(f5["cable"][[0, -1]], f0["cable"][[0, -1]])  # the supports do not move
+    # the grip runs along the cable from the left support at v_T
+    xT = g.nodes[0] + g.result.speed * g.result.time[100]
+    assert np.allclose(np.linalg.solve(g.R, f0["hanger"][0]), [xT, g.y_cable])
+    assert choose_scale(0.025) == 10 and choose_scale(0.0) == 1.0

@@ -281,6 +281,8 @@ class Budget:
         Points of the frequency grid of the FRCs and of the linear design objective (default 1001).
     seed : int
         Seed of the designs.
+    animation_frames : int
+        Frames of the transit animation (GIF).
     """
 
     name: str
@@ -288,11 +290,13 @@ class Budget:
     de_generations: int = 350
     frc_points: int = 1001
     seed: int = 1
+    animation_frames: int = 80
 
     def describe(self) -> str:
         """One sentence for the report."""
         return (f"budget {self.name!r}: linear DE {self.de_popsize} members x {self.de_generations} generations, "
-                f"seed {self.seed}; FRC grid {self.frc_points} points on [0.02, 0.40]")
+                f"seed {self.seed}; FRC grid {self.frc_points} points on [0.02, 0.40]; "
+                f"animation {self.animation_frames} frames")
 
 
 BUDGETS: dict[str, Budget] = {
@@ -427,20 +431,17 @@ STAGES: list[Stage] = [
           ("Table 4", "Table 5"), run="rollerbattery.report_stages:design_linear_modal",
           requires=("design_linear",)),
     Stage("absorber_laws", "Force-displacement cycles of the nonlinearly visco-elastic absorber law",
-          ("Fig. 3", "Fig. 4"),
-          pending="a public API for the absorber force law of Eqs. 6-7 evaluated on a prescribed motion (issue 4)"),
-    Stage("transit_uncontrolled", "Vehicle transit without absorbers", ("Table 7", "Table 8", "Fig. 16",
-                                                                        "Fig. 17", "Fig. 18"),
-          pending="the transit integrator rollerbattery.transit (issue 4)"),
+          ("Fig. 3", "Fig. 4"), run="rollerbattery.report_stages:absorber_laws"),
+    Stage("transit_uncontrolled", "Vehicle transit without absorbers", ("Table 7", "Table 8"),
+          run="rollerbattery.report_stages:transit_uncontrolled"),
     Stage("design_nonlinear", "Differential-Evolution design of the nonlinear absorbers on the transit",
           ("Table 6", "Fig. 15"), requires=("transit_uncontrolled",),
-          pending="the transit integrator (issue 4) and the nonlinear design (issue 5)"),
-    Stage("transit_controlled", "Vehicle transit with the linear and the nonlinear absorbers",
+          pending="the nonlinear design rollerbattery.design.nonlinear (issue 5)"),
+    Stage("transit_controlled", "Vehicle transit with the paper's linear and nonlinear absorbers",
           ("Table 7", "Table 8", "Fig. 16", "Fig. 17", "Fig. 18", "Fig. 19", "Fig. 20", "Fig. 21"),
-          requires=("transit_uncontrolled", "design_linear", "design_nonlinear"),
-          pending="the transit integrator (issue 4) and the nonlinear design (issue 5)"),
+          run="rollerbattery.report_stages:transit_controlled", requires=("transit_uncontrolled",)),
     Stage("animation", "Animation of the transit, uncontrolled beside controlled", (),
-          requires=("transit_controlled",), pending="the controlled transit (issues 4, 5)"),
+          run="rollerbattery.report_stages:animation", requires=("transit_controlled",)),
 ]
 """The reproduction, in execution order (see "How to add a stage" in the module docstring)."""
 
