@@ -328,7 +328,7 @@ def transit(
     out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the time histories")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figures (Figs. 16-21)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
-    method: Annotated[str, typer.Option("--method", help="integrator: etd4 | bs3 | dopri5")] = "etd4",
+    method: Annotated[str, typer.Option("--method", help="integrator: etd4 | bs3")] = "etd4",
     rtol: Annotated[float, typer.Option("--rtol", help="relative tolerance of the local error, (0, 1)")] = 4e-3,
     sample_rate: Annotated[float, typer.Option("--sample-rate", help="recorded samples per unit time")] = 20.0,
     params: ParamsOpt = None,

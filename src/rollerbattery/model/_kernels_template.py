@@ -12,6 +12,7 @@ import numba
 import numpy as np
 
 from rollerbattery.model.grip import separation
+from rollerbattery.model.system import _gather
 
 
 @numba.njit(cache=True)
@@ -39,17 +40,6 @@ def _vehicle_local(t, seg, q, qd, node_x, node_dof, iu, iw, speed):
     uvd[2] = qd[iu]
     uvd[3] = qd[iw]
     return uv, uvd, w, wd, ia, ib
-
-
-@numba.njit(cache=True)
-def _gather(idx, coef, cnt, q):
-    u = np.zeros(idx.shape[0])
-    for k in range(idx.shape[0]):
-        s = 0.0
-        for m in range(cnt[k]):
-            s += coef[k, m] * q[idx[k, m]]
-        u[k] = s
-    return u
 
 
 @numba.njit(cache=True)

@@ -274,26 +274,43 @@ def _kernels_template() -> str:
 _MODULE: ModuleType | None = None
 
 
+def import_cached_module(name: str, source, prefix: str) -> ModuleType:
+    """Write ``source`` once into the cache directory as ``<prefix>_<name>.py`` and import it.
+
+    Parameters
+    ----------
+    name : str
+        Key of the module (a hash of what it was generated from); the file name and the module
+        name contain it, so a change of the source never meets a stale numba cache.
+    source : callable
+        Returns the module's source text; called only when the file is missing.
+    prefix : str
+        File name prefix (``rb_generated``, ``rb_integrator``).
+
+    Returns
+    -------
+    module
+    """
+    d = cache_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / f"{prefix}_{name}.py"
+    if not path.exists():
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(source())
+        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
+    modname = f"rollerbattery_{prefix.removeprefix('rb_')}_{name}"
+    spec = importlib.util.spec_from_file_location(modname, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def generated() -> ModuleType:
     """Import (generating and caching on first use) the compiled element functions."""
     global _MODULE
-    if _MODULE is not None:
-        return _MODULE
-    key = _source_hash()
-    d = cache_dir()
-    d.mkdir(parents=True, exist_ok=True)
-    path = d / f"rb_generated_{key}.py"
-    if not path.exists():
-        src = generate_source()
-        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(src)
-        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
-    name = f"rollerbattery_generated_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    _MODULE = mod
-    return mod
+    if _MODULE is None:
+        _MODULE = import_cached_module(_source_hash(), generate_source, "rb_generated")
+    return _MODULE

@@ -1,11 +1,11 @@
-"""Template of the compiled transit integrator (Dormand-Prince 5(4), Hairer's DOPRI5 control).
+"""Template of the compiled transit integrators: exponential ETDRK4 (default) and Bogacki-Shampine 3(2).
 
 Not imported directly: :mod:`rollerbattery.transit.integrator` writes this text, after an
 import of the kernels of the generated model module, into a module file keyed by the model's
 hash, so numba caches the compiled integrator on disk and a change of the model can never run
 a stale integrator.
 
-Contract of ``dopri5`` (all times nondimensional):
+Contract of the integrators ``etd4`` and ``bs3`` (all times nondimensional):
 
 * integrates y' = (q', q''(t, q, q')) from y0 at ``t_start`` to ``t_end``, never stepping across
   a breakpoint: every step ends at or before the next one, each interval between breakpoints is
@@ -14,8 +14,7 @@ Contract of ``dopri5`` (all times nondimensional):
 * error control: the local error estimate e of each step is accepted when
   sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2)) <= 1, with a PI step-size
   controller (beta = 0.04);
-* output: y at the sample times ``t_out`` (sorted, inside the window) by DOPRI5's 4th-order
-  dense output;
+* output: y at the sample times ``t_out`` (sorted, inside the window) by the method's dense output;
 * returns (status, t_reached, nfev, n_accepted, n_rejected); status 0 success, 1 too many steps,
   2 step-size collapse (h < 1e-12 (1 + |t|)), 3 non-finite or diverged state
   (any |y_i| > ``ymax``). On failure the outputs past ``t_reached`` are NaN.
@@ -28,150 +27,11 @@ import numpy as np
 
 from rollerbattery.model.grip import separation
 
-A21 = 1.0 / 5.0
-A31, A32 = 3.0 / 40.0, 9.0 / 40.0
-A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
-A51, A52, A53, A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
-A61, A62, A63, A64, A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
-B1, B3, B4, B5, B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
-C2, C3, C4, C5 = 0.2, 0.3, 0.8, 8.0 / 9.0
-E1, E3, E4, E5, E6, E7 = (71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0,
-                          -1.0 / 40.0)
-D1, D3, D4, D5, D6, D7 = (-12715105075.0 / 11282082432.0, 87487479700.0 / 32700410799.0,
-                          -10690763975.0 / 1880347072.0, 701980252875.0 / 199316789632.0,
-                          -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0)
-
-
 @numba.njit(cache=True)
 def _f(t, seg, y, k, n, data, work):
     for i in range(n):
         k[i] = y[n + i]
     transit_accel(t, seg, y[:n], y[n:], k[n:], data, work)
-
-
-@numba.njit(cache=True)
-def dopri5(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_steps, ymax, t_out, y_out,
-           data, work):
-    m = y0.shape[0]
-    n = m // 2
-    y = y0.copy()
-    k1 = np.empty(m)
-    k2 = np.empty(m)
-    k3 = np.empty(m)
-    k4 = np.empty(m)
-    k5 = np.empty(m)
-    k6 = np.empty(m)
-    k7 = np.empty(m)
-    yt = np.empty(m)
-    ynew = np.empty(m)
-    nfev = 0
-    nacc = 0
-    nrej = 0
-    n_out = t_out.shape[0]
-    j_out = 0
-    while j_out < n_out and t_out[j_out] <= t_start:
-        for i in range(m):
-            y_out[j_out, i] = y[i]
-        j_out += 1
-    t = t_start
-    h = h_init
-    err_old = 1e-4
-    status = 0
-    nb = breakpoints.shape[0]
-    for kb in range(nb - 1):
-        t_a = breakpoints[kb]
-        t_b = breakpoints[kb + 1]
-        if t_b <= t_start or t_a >= t_end:
-            continue
-        t_b = min(t_b, t_end)
-        if t < t_a:
-            t = t_a
-        sg = seg[kb]
-        _f(t, sg, y, k1, n, data, work)
-        nfev += 1
-        last = False
-        while not last:
-            if nacc + nrej >= max_steps:
-                status = 1
-                break
-            if h > h_max:
-                h = h_max
-            if t + h >= t_b - 1e-12 * (1.0 + abs(t_b)):
-                h = t_b - t
-                last = True
-            if h < 1e-12 * (1.0 + abs(t)):
-                status = 2
-                break
-            for i in range(m):
-                yt[i] = y[i] + h * A21 * k1[i]
-            _f(t + C2 * h, sg, yt, k2, n, data, work)
-            for i in range(m):
-                yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-            _f(t + C3 * h, sg, yt, k3, n, data, work)
-            for i in range(m):
-                yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-            _f(t + C4 * h, sg, yt, k4, n, data, work)
-            for i in range(m):
-                yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-            _f(t + C5 * h, sg, yt, k5, n, data, work)
-            for i in range(m):
-                yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-            _f(t + h, sg, yt, k6, n, data, work)
-            for i in range(m):
-                ynew[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-            _f(t + h, sg, ynew, k7, n, data, work)
-            nfev += 6
-            err = 0.0
-            finite = True
-            for i in range(m):
-                e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-                sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-                err += (e / sc) * (e / sc)
-                if not (abs(ynew[i]) <= ymax):
-                    finite = False
-            err = math.sqrt(err / m)
-            if not finite or not (err == err):
-                if h < 1e-9 * (1.0 + abs(t)):
-                    status = 3
-                    break
-                h *= 0.1
-                last = False
-                nrej += 1
-                continue
-            if err <= 1.0:
-                # dense output on (t, t + h]
-                while j_out < n_out and t_out[j_out] <= t + h:
-                    th = (t_out[j_out] - t) / h
-                    th1 = 1.0 - th
-                    for i in range(m):
-                        ydiff = ynew[i] - y[i]
-                        bspl = h * k1[i] - ydiff
-                        r4 = ydiff - h * k7[i] - bspl
-                        r5 = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
-                        y_out[j_out, i] = y[i] + th * (ydiff + th1 * (bspl + th * (r4 + th1 * r5)))
-                    j_out += 1
-                fac = 0.9 * err ** (-0.2 + 0.04 * 0.75) * err_old ** 0.04 if err > 0 else 10.0
-                fac = min(10.0, max(0.2, fac))
-                err_old = max(err, 1e-4)
-                t = t + h
-                for i in range(m):
-                    y[i] = ynew[i]
-                    k1[i] = k7[i]
-                nacc += 1
-                h = h * fac
-            else:
-                fac = max(0.2, 0.9 * err ** (-0.2))
-                h = h * fac
-                last = False
-                nrej += 1
-        if status != 0:
-            break
-        if t >= t_end - 1e-12 * (1.0 + abs(t_end)):
-            break
-    for j in range(j_out, n_out):
-        for i in range(m):
-            y_out[j, i] = np.nan
-    return status, t, nfev, nacc, nrej
 
 
 @numba.njit(cache=True)
@@ -206,12 +66,14 @@ def sample_kinematics(t_out, y_out, seg_out, data, work, n_points, qdd_out, pts_
 
 @numba.njit(cache=True)
 def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_steps, ymax, t_out, y_out, data, work):
-    """Bogacki-Shampine 3(2) with FSAL and cubic Hermite dense output (same contract as dopri5).
+    """Bogacki-Shampine 3(2) with FSAL and cubic Hermite dense output (contract in the module docstring).
 
     Its stability interval on the imaginary axis is |h lambda| <= sqrt(3) with |R| < 1 inside,
-    against about 1.3 for lightly damped modes with dopri5 (whose |R(iy)| exceeds 1 slightly
+    against about 1.3 for lightly damped modes with Dormand-Prince 5(4) (whose |R(iy)| exceeds 1 slightly
     for small y): per evaluation of the right-hand side it allows 2.6 times more time where
-    the step is limited by the stability of the stiff beam and cable modes, as here.
+    the step is limited by the stability of the stiff beam and cable modes, as here (a
+    Dormand-Prince 5(4) integrator, removed after the comparison of docs/model.md, amplified the
+    nearly undamped upper beam mode at its stability limit).
     """
     m = y0.shape[0]
     n = m // 2
@@ -395,7 +257,7 @@ def _remainder(t, sg, y, z, lam, Wr, Wi, J, out, n, data, work, acc, r, Gh):
 @numba.njit(cache=True)
 def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, max_steps, ymax, t_out, y_out,
          a_out, data, work, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all, wgt_all, Gh, WhR_all, WhI_all):
-    """Exponential Runge-Kutta (Cox-Matthews ETDRK4) on y' = A_e y + N(t, y), same contract as dopri5.
+    """Exponential Runge-Kutta (Cox-Matthews ETDRK4) on y' = A_e y + N(t, y) (contract in the module docstring).
 
     A_k = V diag(lam) W is a fixed linear operator per interval (``opi[k]`` indexes the operator
     arrays for breakpoint interval k; typically a few per cable element). Any matrix gives a

@@ -13,9 +13,10 @@ boundaries of Eqs. 1-2 under each roller):
   exactly, only the nonlinear remainder is approximated. Steps are limited by accuracy alone.
 * ``"bs3"``: Bogacki-Shampine 3(2); explicit, its steps are limited by the stability of the
   upper beam mode (|h lambda| <= sqrt 3 at lambda ~ 108i). A check of the exponential solver.
-* ``"dopri5"``: Dormand-Prince 5(4). Kept for comparison only: its stability region crosses
-  the imaginary axis, and the near-undamped beam modes it amplifies spoil the beam-tip
-  accelerations by several percent at the stability limit (docs/model.md).
+
+A Dormand-Prince 5(4) integrator was tried and removed: its stability region crosses the imaginary
+axis, and at its stability-limited steps it amplified the nearly undamped upper beam mode, which
+spoiled the beam-tip peak by 7.8 % (docs/model.md).
 
 Tolerance: a step is accepted when the RMS over the 2n state components of
 err_i / (atol + rtol max(|y_i|, |y_new,i|)) is at most 1; for ``etd4`` err is the difference
@@ -39,7 +40,7 @@ from .operators import ModalOperators, element_operators
 
 __all__ = ["Solver", "simulate_transit", "prepare", "Prepared", "METHODS"]
 
-METHODS = ("etd4", "bs3", "dopri5")
+METHODS = ("etd4", "bs3")
 """Available integrators."""
 
 
@@ -49,7 +50,7 @@ class Solver:
 
     Parameters
     ----------
-    method : {"etd4", "bs3", "dopri5"}
+    method : {"etd4", "bs3"}
         Integrator (see the module docstring).
     rtol : float
         Relative tolerance of the local error (0 < rtol < 1).
@@ -213,8 +214,7 @@ def run(prep: Prepared, p_battery: np.ndarray | None = None) -> tuple[int, float
                                             s.max_step, s.max_steps, s.divergence, prep.t_out, y, a, data, work,
                                             *prep._arrays)
     else:
-        fn = mod.bs3 if s.method == "bs3" else mod.dopri5
-        st, t, nfev, nacc, nrej = fn(y0, 0.0, T, prep.breakpoints, prep.seg, s.rtol, atol, 1e-3, s.max_step,
+        st, t, nfev, nacc, nrej = mod.bs3(y0, 0.0, T, prep.breakpoints, prep.seg, s.rtol, atol, 1e-3, s.max_step,
                                      s.max_steps, s.divergence, prep.t_out, y, data, work)
         seg_out = np.array([eq.segment(tt) for tt in prep.t_out], dtype=np.int64)
         mod.sample_kinematics(prep.t_out, y, seg_out, data, work, len(eq._gen.BATTERY_POINTS), a,
