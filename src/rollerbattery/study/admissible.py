@@ -17,9 +17,14 @@ times. Reported for each design:
   a first exceedance are visible;
 * ``crossings``: each located crossing with its direction (``up``: from below the limit to above).
 
-Resolution: a crossing is found only if the grid sees the sign change -- an excursion above the limit that
-starts and ends between two neighbouring grid speeds is missed. The grid step (default 0.001) is below the
-width of the resonance features of p(v) (about 0.001-0.003 in the default model).
+Resolution: a crossing is bracketed when the grid sees the sign change. An excursion above the limit that
+starts and ends between two neighbouring grid speeds is invisible to the signs; therefore every interior
+local maximum of the grid values that comes within ``probe_margin`` (default 10 %) under the limit is
+probed: the maximum of p on the two neighbouring grid intervals is located by a bounded scalar search
+(:func:`scipy.optimize.minimize_scalar`), and if it exceeds the limit the two crossings on either side are
+located by brentq as above. Excursions narrower than the grid step near maxima that stay more than the
+margin under the limit on the grid are still missed. The grid step (default 0.001) is below the width of
+the resonance features of p(v) (about 0.001-0.003 in the default model).
 A failed transit at a grid speed counts as exceeding the limit (conservative) and is reported.
 """
 
@@ -33,7 +38,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ..model.system import POINTS
 from ..parameters import Parameters
@@ -200,7 +205,7 @@ def _intervals(v: np.ndarray, below: np.ndarray, crossings: list[dict]) -> list[
 def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, points: Sequence[str] | None = None,
                      speeds: "str | Sequence[float]" = DEFAULT_GRID, params: Parameters | None = None,
                      solver=None, threads: int | None = None, xtol: float = 1e-6, scales=None,
-                     sweep: SweepResult | None = None) -> AdmissibleResult:
+                     sweep: SweepResult | None = None, probe_margin: float = 0.1) -> AdmissibleResult:
     """Largest speed at which each design keeps Max(|a|) under ``limit``, and its gain over ``none``.
 
     Parameters
@@ -226,6 +231,9 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
         SI scales, only for the SI figures of the result.
     sweep : SweepResult, optional
         A ready coarse sweep of the same designs (then ``speeds`` is ignored).
+    probe_margin : float
+        Interior local maxima of the grid values above ``(1 - probe_margin) limit`` (and under it) are
+        probed for an excursion above the limit between grid speeds (0 disables the probes; < 1).
 
     Returns
     -------
@@ -240,6 +248,8 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
         raise ValueError(f"--limit {limit!r}: allowed range is (0, inf)")
     if not (math.isfinite(xtol) and xtol > 0):
         raise ValueError(f"--xtol {xtol!r}: allowed range is (0, inf)")
+    if not (math.isfinite(probe_margin) and 0 <= probe_margin < 1):
+        raise ValueError(f"--probe-margin {probe_margin!r}: allowed range is [0, 1)")
     points = check_points(points)
     params = params or Parameters()
     ds_designs = resolve_designs(designs)
@@ -268,17 +278,21 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
         below[i] = b
         for j in range(len(v) - 1):
             if b[j] != b[j + 1]:
-                tasks.append((i, j))
+                tasks.append(("cross", i, j))
+        if probe_margin > 0:
+            for j in range(1, len(v) - 1):
+                if (b[j - 1] and b[j] and b[j + 1] and pk[i, j] >= (1 - probe_margin) * limit
+                        and pk[i, j] >= pk[i, j - 1] and pk[i, j] >= pk[i, j + 1]):
+                    tasks.append(("probe", i, j))
 
-    def solve(i: int, j: int) -> dict:
-        evals: list[list[float]] = []
-        up = bool(below[i][j])
+    def root(i: int, a: float, fa_val: float, b: float, fb_val: float, evals: list, up: bool) -> dict:
+        """Crossing between speeds a < b with known peaks (one under the limit, one above)."""
 
         def f(s: float) -> float:
-            if s <= v[j]:
-                val = pk[i, j]
-            elif s >= v[j + 1]:
-                val = pk[i, j + 1]
+            if s <= a:
+                val = fa_val
+            elif s >= b:
+                val = fb_val
             else:
                 val = peak_at(i, s)
                 evals.append([float(s), val])
@@ -286,32 +300,61 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
                 raise FloatingPointError(f"transit failed at v = {s:.6g}")
             return val - limit
 
-        fa, fb = pk[i, j] - limit, pk[i, j + 1] - limit
-        c = {"direction": "up" if up else "down", "bracket": [float(v[j]), float(v[j + 1])]}
-        if not (math.isfinite(fa) and math.isfinite(fb)):
+        c = {"direction": "up" if up else "down", "bracket": [float(a), float(b)]}
+        if not (math.isfinite(fa_val) and math.isfinite(fb_val)):
             # a failed grid transit: the crossing is placed at the failed node (conservative)
-            c.update(speed=float(v[j + 1] if up else v[j]), resolved=False,
+            c.update(speed=float(b if up else a), resolved=False,
                      note="failed transit at a grid speed; counted as exceeding the limit")
-        else:
-            try:
-                # the bracket's ends are the grid values (f(v_j) <= 0 < f(v_j+1) or the reverse)
-                root = brentq(f, float(v[j]), float(v[j + 1]), xtol=xtol, rtol=4 * np.finfo(float).eps)
-                c.update(speed=float(root), resolved=True)
-            except FloatingPointError as exc:
-                c.update(speed=float(v[j + 1] if up else v[j]), resolved=False, note=str(exc))
-        c["evaluations"] = evals
+            return c
+        try:
+            # the bracket's ends carry the known values (f(a) <= 0 < f(b) or the reverse)
+            c.update(speed=float(brentq(f, float(a), float(b), xtol=xtol, rtol=4 * np.finfo(float).eps)),
+                     resolved=True)
+        except FloatingPointError as exc:
+            c.update(speed=float(b if up else a), resolved=False, note=str(exc))
         return c
+
+    def solve(kind: str, i: int, j: int) -> tuple[list[dict], dict | None]:
+        evals: list[list[float]] = []
+        if kind == "cross":
+            c = root(i, v[j], pk[i, j], v[j + 1], pk[i, j + 1], evals, bool(below[i][j]))
+            c["evaluations"] = evals
+            return [c], None
+        # probe: the largest peak on [v_j-1, v_j+1]
+        def neg(s: float) -> float:
+            val = peak_at(i, s)
+            evals.append([float(s), val])
+            return -val if math.isfinite(val) else 0.0
+
+        r = minimize_scalar(neg, bounds=(float(v[j - 1]), float(v[j + 1])), method="bounded",
+                            options={"xatol": max(xtol, 1e-5), "maxiter": 16})
+        vs, ps = float(r.x), -float(r.fun)
+        probe = {"around": float(v[j]), "max_speed": vs, "max_peak": ps, "exceeds": bool(ps > limit),
+                 "evaluations": list(evals)}
+        if ps <= limit:
+            return [], probe
+        ev_l: list[list[float]] = []
+        ev_r: list[list[float]] = []
+        left = root(i, v[j - 1], pk[i, j - 1], vs, ps, ev_l, True)
+        right = root(i, vs, ps, v[j + 1], pk[i, j + 1], ev_r, False)
+        for c, ev in ((left, ev_l), (right, ev_r)):
+            c["found_by_probe"] = True
+            c["evaluations"] = ev
+        return [left, right], probe
 
     n_threads = max(1, int(threads or os.cpu_count() or 1))
     with concurrent.futures.ThreadPoolExecutor(max_workers=n_threads) as ex:
         found = list(ex.map(lambda t: solve(*t), tasks))
     per: dict[int, list[dict]] = {i: [] for i in range(len(ds_designs))}
-    for (i, _), c in zip(tasks, found):
-        per[i].append(c)
+    probes: dict[int, list[dict]] = {i: [] for i in range(len(ds_designs))}
+    for (_, i, _), (cs, probe) in zip(tasks, found):
+        per[i].extend(cs)
+        if probe is not None:
+            probes[i].append(probe)
 
     out: dict[str, dict] = {}
     for i, d in enumerate(ds_designs):
-        cr = sorted(per[i], key=lambda c: c["bracket"][0])
+        cr = sorted(per[i], key=lambda c: c["speed"])
         b = below[i]
         failed = [float(s) for s, ok in zip(v, sweep.dataset["status"].values[i] == 0) if not ok]
         if not b[0]:
@@ -328,7 +371,8 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
         if len(cr) > 1:
             status += f"; not monotone: the limit is crossed {len(cr)} times on the range (see intervals)"
         out[d.label] = {"admissible_speed": adm, "bounded": bounded, "status": status,
-                        "intervals": _intervals(v, b, cr), "crossings": cr, "failed_speeds": failed,
+                        "intervals": _intervals(v, b, cr), "crossings": cr, "probes": probes[i],
+                        "failed_speeds": failed,
                         "peak_grid": [None if not math.isfinite(x) else float(x) for x in pk[i]]}
     ref = out["none"]
     for name, r in out.items():

@@ -136,6 +136,9 @@ def admissible_cmd(
         "--speeds", help="coarse grid bracketing the crossings: START:STOP:STEP or a comma list (>= 2 speeds)")
     ] = "0.005:0.040:0.001",
     xtol: Annotated[float, typer.Option("--xtol", help="speed tolerance of the root search (> 0)")] = 1e-6,
+    probe_margin: Annotated[float, typer.Option(
+        "--probe-margin", help="probe grid maxima within this fraction under the limit for excursions "
+                               "between grid speeds, [0, 1); 0: off")] = 0.1,
     out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file (coarse sweep + admissible speeds)")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figure")] = None,
     as_json: _JsonOpt = False,
@@ -169,7 +172,8 @@ def admissible_cmd(
     from .admissible import admissible_speed
 
     try:
-        res = admissible_speed(absorbers, limit_nd, points, speeds, p, solver, threads, xtol, scales)
+        res = admissible_speed(absorbers, limit_nd, points, speeds, p, solver, threads, xtol, scales,
+                               probe_margin=probe_margin)
     except ValueError as exc:
         _fail(str(exc))
     if out is not None:

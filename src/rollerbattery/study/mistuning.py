@@ -88,11 +88,13 @@ class MistunedBatch(TransitBatch):
         if M.shape != (P.shape[0], len(self.absorbers)):
             raise ValueError(f"row_masses has shape {M.shape}; expected {(P.shape[0], len(self.absorbers))}")
         ix = {name: i for i, name in enumerate(BATTERY_PARAMS)}
+        X = np.atleast_2d(np.asarray(X, dtype=float))
         for k, a in enumerate(self.absorbers):
-            scale = M[:, k] / self.params.absorbers[a].mass  # the parent used the parameters' mass m0
-            P[:, ix[f"m_{a}"]] = M[:, k]
-            P[:, ix[f"k_{a}"]] *= scale
-            P[:, ix[f"c_{a}"]] *= scale
+            f, zeta, m = X[:, 5 * k], X[:, 5 * k + 1], M[:, k]
+            P[:, ix[f"m_{a}"]] = m
+            # as Absorber.stiffness and .damping (same operations, so bit-identical to a transit of those absorbers)
+            P[:, ix[f"k_{a}"]] = (2 * np.pi * f) ** 2 * m
+            P[:, ix[f"c_{a}"]] = 4 * np.pi * zeta * f * m
             for i in np.nonzero(~(M[:, k] > 0))[0]:
                 if reasons[i] is None:
                     reasons[i] = f"m_{a} = {M[i, k]!r} outside (0, inf)"
