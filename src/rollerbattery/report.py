@@ -436,7 +436,7 @@ STAGES: list[Stage] = [
           run="rollerbattery.report_stages:transit_uncontrolled"),
     Stage("design_nonlinear", "Differential-Evolution design of the nonlinear absorbers on the transit",
           ("Table 6", "Fig. 15"), requires=("transit_uncontrolled",),
-          pending="the nonlinear design rollerbattery.design.nonlinear (issue 5)"),
+          pending="a report stage running rollerbattery.design.nonlinear (issue 5)"),
     Stage("transit_controlled", "Vehicle transit with the paper's linear and nonlinear absorbers",
           ("Table 7", "Table 8", "Fig. 16", "Fig. 17", "Fig. 18", "Fig. 19", "Fig. 20", "Fig. 21"),
           run="rollerbattery.report_stages:transit_controlled", requires=("transit_uncontrolled",)),
