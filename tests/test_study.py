@@ -89,6 +89,9 @@ def test_designs_group_by_sites_and_masses(tmp_path):
     ds = resolve_designs(f"none,paper-nonlinear,paper-linear-nonsym,{f},paper-nonlinear")
     assert [d.label for d in ds] == ["none", "paper-nonlinear", "paper-linear-nonsym", "heavy", "paper-nonlinear#2"]
     assert design_groups(ds) == [[0], [1, 2, 4], [3]]
+    g = tmp_path / "none.toml"  # not the uncontrolled reference
+    g.write_text(absorbers_to_toml(heavy))
+    assert [d.label for d in resolve_designs(f"none,{g}")] == ["none", "none.toml"]
 
 
 def test_intervals_from_crossings():

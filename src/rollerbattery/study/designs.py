@@ -75,7 +75,9 @@ class Design:
 def _label(spec: str) -> str:
     if spec == "none" or spec in PRESET_NAMES:
         return spec
-    return Path(spec).stem
+    stem = Path(spec).stem
+    # a file named like a preset or like the uncontrolled reference keeps its suffix (none.toml)
+    return Path(spec).name if stem == "none" or stem in PRESET_NAMES else stem
 
 
 def resolve_designs(specs: "str | Sequence[str | Design | tuple[str, dict]]") -> list[Design]:
