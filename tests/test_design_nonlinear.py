@@ -18,7 +18,7 @@ from rollerbattery.design.nonlinear import (DesignInputError, NonlinearObjective
 from rollerbattery.parameters import Absorber, Parameters, absorbers_to_toml, load_absorbers, preset
 
 ROOT = Path(__file__).resolve().parents[1]
-OUR_DESIGN = ROOT / "examples" / "nonlinear_design_v0025.toml"
+OUR_DESIGN = ROOT / "examples" / "designs" / "nonlinear_design_v0025.toml"
 ISSUE_KEYS = {"absorbers", "gamma", "gamma_uncontrolled", "gamma_paper_nonlinear", "gamma_paper_linear",
               "generations", "wall_s"}
 # the kill/resume and dask runs: small, but long enough to be killed mid-way
@@ -309,3 +309,16 @@ def test_compare_command(tmp_path, small_run):
 def test_compare_refuses_bad_input(args, needle):
     r = invoke("compare", *args)
     assert r.exit_code == 2 and needle in r.stderr and "Traceback" not in r.output
+
+
+def test_benchmark_registered_and_its_figures():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import run
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    assert "nonlinear_design" in run.BENCHMARKS
+    out = run.load("nonlinear_design")(generations=1, popsize=5)
+    assert out["nonlinear_design_full_s"] > 0 and out["generation_s"] == pytest.approx(out["nonlinear_design_full_s"] / 2)
+    assert out["nonlinear_design_generations"] == 1 and len(out["nonlinear_design_sample_rate_rel_diff"]) == 2
+    assert max(out["nonlinear_design_sample_rate_rel_diff"]) < 1e-3
