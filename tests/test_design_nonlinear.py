@@ -294,6 +294,7 @@ def test_compare_command(tmp_path, small_run):
     assert doc["order"] == ["uncontrolled", "paper_linear", "linear", "paper_nonlinear", "ours_nl"]
     ds = doc["designs"]
     assert ds["linear"]["kind"] == "linear" and ds["ours_nl"]["kind"] == "nonlinear"
+    assert [ds[k]["kind"] for k in ("uncontrolled", "paper_linear", "paper_nonlinear")] == ["none", "linear", "nonlinear"]
     assert ds["ours_nl"]["gamma"] == pytest.approx(d.gamma, rel=1e-12)
     assert ds["paper_nonlinear"]["gamma"] == pytest.approx(d.gamma_paper_nonlinear, rel=1e-12)
     assert ds["paper_nonlinear"]["paper_column"] == "nonlinear" and ds["ours_nl"]["paper_column"] is None

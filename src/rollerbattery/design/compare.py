@@ -73,8 +73,8 @@ def compare_designs(designs: Sequence[str] = (), speed: float | None = None, par
         taken.add(lab)
         kind = "linear" if all(a.is_linear for a in table.values()) else "nonlinear"
         (ours_lin if kind == "linear" else ours_nl).append((lab, str(spec), table, kind))
-    ref = {lab: (lab, spec, spec, "none" if spec == "none" else ("linear" if "linear" in spec else "nonlinear"))
-           for lab, spec in REFERENCE_DESIGNS}
+    kinds = {"none": "none", "paper-linear-nonsym": "linear", "paper-nonlinear": "nonlinear"}
+    ref = {lab: (lab, spec, spec, kinds[spec]) for lab, spec in REFERENCE_DESIGNS}
     entries = [ref["uncontrolled"], ref["paper_linear"], *ours_lin, ref["paper_nonlinear"], *ours_nl]
     paper_ok = params is None and abs(v - 0.025) < 1e-12
     out: dict[str, Any] = {"speed": v, "order": [e[0] for e in entries], "designs": {}, "paper": None}
