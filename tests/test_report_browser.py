@@ -57,7 +57,8 @@ def report(tmp_path_factory):
     from rollerbattery.report import Budget, run_reproduction
 
     out = tmp_path_factory.mktemp("report")
-    doc = run_reproduction(out, Budget("test", de_popsize=8, de_generations=3, frc_points=201, animation_frames=10))
+    doc = run_reproduction(out, Budget("test", de_popsize=8, de_generations=3, frc_points=201, animation_frames=10, nl_generations=2,
+                                          sweep_step=0.0175, mistuning_samples=3))
     return out, doc
 
 
@@ -77,7 +78,7 @@ def test_report_opens_in_chromium(report, tmp_path):
 
     figures = [f["path"] for st in doc["stages"].values() for f in st["figures"]]
     refs = {f["paper_ref"] for st in doc["stages"].values() for f in st["figures"]}
-    assert {f"Fig. {i}" for i in (3, 4, 5, 6, 7, 10, 11, 12, 13, 14, 16, 17, 18, 19, 20, 21)} <= refs
+    assert {f"Fig. {i}" for i in (3, 4, 5, 6, 7, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21)} <= refs
     assert any(f.endswith(".gif") for f in figures)  # the transit animation
     assert sorted(i["src"] for i in res["images"]) == sorted(figures)
     broken = [i["src"] for i in res["images"] if not (i["w"] > 0 and i["h"] > 0)]

@@ -283,6 +283,14 @@ class Budget:
         Seed of the designs.
     animation_frames : int
         Frames of the transit animation (GIF).
+    nl_generations : int
+        Generations of the nonlinear design on the transit (the paper: 500).
+    sweep_step : float
+        Speed step of the operating-range sweep (0.005 to 0.040).
+    mistuning_samples : int
+        Random samples of the mistuning study.
+    admissible_limit : float
+        Acceleration limit (nondimensional) of the admissible-speed study.
     """
 
     name: str
@@ -291,16 +299,21 @@ class Budget:
     frc_points: int = 1001
     seed: int = 1
     animation_frames: int = 80
+    nl_generations: int = 500
+    sweep_step: float = 0.0025
+    mistuning_samples: int = 64
+    admissible_limit: float = 6e-3
 
     def describe(self) -> str:
         """One sentence for the report."""
         return (f"budget {self.name!r}: linear DE {self.de_popsize} members x {self.de_generations} generations, "
-                f"seed {self.seed}; FRC grid {self.frc_points} points on [0.02, 0.40]; "
+                f"seed {self.seed}; nonlinear DE {self.de_popsize} x {self.nl_generations}; FRC grid {self.frc_points} points on [0.02, 0.40]; "
                 f"animation {self.animation_frames} frames")
 
 
 BUDGETS: dict[str, Budget] = {
-    "quick": Budget("quick", de_popsize=25, de_generations=120),
+    "quick": Budget("quick", de_popsize=25, de_generations=120, nl_generations=60, sweep_step=0.005,
+                    mistuning_samples=24),
     "full": Budget("full", de_popsize=25, de_generations=350),
 }
 """``quick``: reduced DE budgets (``make reproduce``); ``full``: the paper's budgets."""
@@ -436,12 +449,14 @@ STAGES: list[Stage] = [
           run="rollerbattery.report_stages:transit_uncontrolled"),
     Stage("design_nonlinear", "Differential-Evolution design of the nonlinear absorbers on the transit",
           ("Table 6", "Fig. 15"), requires=("transit_uncontrolled",),
-          pending="a report stage running rollerbattery.design.nonlinear (issue 5)"),
+          run="rollerbattery.report_stages:design_nonlinear"),
     Stage("transit_controlled", "Vehicle transit with the paper's linear and nonlinear absorbers",
           ("Table 7", "Table 8", "Fig. 16", "Fig. 17", "Fig. 18", "Fig. 19", "Fig. 20", "Fig. 21"),
           run="rollerbattery.report_stages:transit_controlled", requires=("transit_uncontrolled",)),
     Stage("animation", "Animation of the transit, uncontrolled beside controlled", (),
           run="rollerbattery.report_stages:animation", requires=("transit_controlled",)),
+    Stage("operating_speed", "Beyond the paper: operating speed range, admissible speed, mistuning", (),
+          run="rollerbattery.report_stages:operating_speed", requires=("transit_uncontrolled",)),
 ]
 """The reproduction, in execution order (see "How to add a stage" in the module docstring)."""
 

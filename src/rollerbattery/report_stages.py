@@ -641,6 +641,181 @@ def transit_uncontrolled(ctx: Context) -> StageResult:
     return res
 
 
+def design_nonlinear(ctx: Context) -> StageResult:
+    """Table 6 and Fig. 15: Differential-Evolution design of the seven nonlinear absorbers on the transit.
+
+    A cold start (no paper design in the initial population) in the box around the paper's Table 3
+    nonsymmetric design (:func:`rollerbattery.design.nonlinear.search_space`), at v_T = 0.025.
+
+    Parameters
+    ----------
+    ctx : Context
+        The run's context (``budget.de_popsize``, ``budget.nl_generations``, ``budget.seed``).
+
+    Returns
+    -------
+    StageResult
+    """
+    from .design.nonlinear import DESIGN_FIELDS, design_nonlinear as run_design
+    from .reference import tables
+
+    b = ctx.budget
+    ck = ctx.data_path("design_nonlinear_checkpoint.npz")
+    ck.unlink(missing_ok=True)
+    r = None
+    blocks = _design_blocks(b.nl_generations)
+    for k, gen in enumerate(blocks):
+        r = run_design(ctx.params, 0.025, popsize=b.de_popsize, generations=gen, seed=b.seed,
+                       workers=None if isinstance(ctx.workers, int) else ctx.workers,
+                       threads=ctx.workers if isinstance(ctx.workers, int) else None,
+                       checkpoint=ck, resume=ck if k else None)
+        ctx.progress(gen, b.nl_generations)
+    d = r.to_dict()
+    budget_text = (f"{b.de_popsize} members x {b.nl_generations} generations (the paper: 25 x 500), seed {b.seed}, "
+                   "cold start, mutation 0.9, crossover 0.9")
+    toml_path = r.write_toml(ctx.data_path("design_nonlinear.toml"))
+    res = StageResult(notes=[f"Budget {b.name!r}: {budget_text}. Objective \u0393 of Eq. 9 at v_T = 0.025; every "
+                             "\u0393 below is re-evaluated with the default transit solver (20 samples per unit time)."],
+                      files=[ctx.rel(toml_path), ctx.rel(ck)])
+    res.data = {**d, "details": r.details(), "design_file": ctx.rel(toml_path), "budget": budget_text}
+    g, g6, g3, gu = d["gamma"], d["gamma_paper_nonlinear"], d["gamma_paper_linear"], d["gamma_uncontrolled"]
+    rows = [Row("\u0393 (Eq. 9): ours vs the Table 6 design in our model", g6, g, 0.0, "max_rel"),
+            Row("\u0393: ours vs the Table 3 nonsym linear design in our model", g3, g, 0.0, "max_rel"),
+            Row("\u0393 without absorbers", None, gu),
+            Row("\u0393 ratio: ours / without absorbers", None, g / gu if gu else None)]
+    t6 = tables()["table6_nonlinear_absorbers_optimal_v0025"]
+    cols = t6["columns"]
+    for row in t6["rows"]:
+        a = row[0]
+        for f in DESIGN_FIELDS:
+            pv = row[cols.index("zeta_pct")] if f == "zeta" else row[cols.index(f)]
+            ov = d["absorbers"][a][f] * (100 if f == "zeta" else 1)
+            label = "\u03b6" if f == "zeta" else f
+            rows.append(Row(f"{a}: {label}", pv, ov, unit="%" if f == "zeta" else ""))
+    res.tables.append(Table(
+        "Table 6: optimal nonlinear absorbers (v_T = 0.025)", rows, paper_ref="Table 6",
+        note=("Acceptance (issue 5): our \u0393 is no larger than that of the Table 6 design and smaller than that of "
+              "the best linear design, all evaluated in our model (the paper prints no \u0393). The tunings are shown "
+              f"without a tolerance: the optimum need not be unique. Design file: {ctx.rel(toml_path)}.")))
+    path = ctx.figure_path("fig15_de_history.png")
+    r.plot("convergence", path=path)
+    res.figures.append(Figure(ctx.rel(path), "Paper Fig. 15: best \u0393 per generation over the initial best of our "
+                              f"nonlinear DE run ({budget_text}).", "Fig. 15"))
+    return res
+
+
+ROBUST_DESIGN = "examples/designs/robust_design_0015_0035.toml"
+"""Our robust nonlinear design (issue 7), shipped with the repository, found relative to the working directory."""
+
+
+def operating_speed(ctx: Context) -> StageResult:
+    """Beyond the paper (issue 7): speed sweep, admissible speed, robustness and mistuning of the designs.
+
+    Designs: uncontrolled, the paper's Table 3 nonsym and Table 6 designs, our linear (nonsym) and
+    nonlinear designs when their stages ran, and our robust multi-speed design when its file exists.
+
+    Parameters
+    ----------
+    ctx : Context
+        The run's context (``budget.sweep_step``, ``budget.mistuning_samples``, ``budget.seed``).
+
+    Returns
+    -------
+    StageResult
+    """
+    from pathlib import Path
+
+    from .study.admissible import admissible_speed
+    from .study.mistuning import mistuning_study
+    from .study.sweep import speed_sweep
+
+    b = ctx.budget
+    designs = ["none", "paper-linear-nonsym", "paper-nonlinear"]
+    ours = {}
+    lin = ctx.results.get("design_linear")
+    if lin is not None and lin.status == "ok" and lin.data.get("nonsym", {}).get("design_file"):
+        ours["ours-linear"] = ctx.out / lin.data["nonsym"]["design_file"]
+    nl = ctx.results.get("design_nonlinear")
+    if nl is not None and nl.status == "ok" and nl.data.get("design_file"):
+        ours["ours-nonlinear"] = ctx.out / nl.data["design_file"]
+    robust = Path(ROBUST_DESIGN)
+    if robust.is_file():
+        ours["ours-robust"] = robust
+    specs = designs + [(label, _load_design(path)) for label, path in ours.items()]
+    speeds = np.round(np.arange(0.005, 0.040 + 1e-9, b.sweep_step), 6)
+    threads = ctx.workers if isinstance(ctx.workers, int) else None
+    sw = speed_sweep(specs, speeds, ctx.params, threads=threads,
+                     progress=lambda i, n: ctx.progress(i, 2 * n))
+    res = StageResult(notes=[
+        f"Speeds {speeds[0]:g} to {speeds[-1]:g} in steps of {b.sweep_step:g} ({len(speeds)} speeds); designs: "
+        + ", ".join(sw.designs) + ". The paper studies v_T = 0.025 only: nothing here has a paper value."])
+    nc = ctx.data_path("speed_sweep.nc")
+    sw.to_netcdf(nc)
+    res.netcdf.append(ctx.rel(nc))
+    for kind, cap in (("peak", "largest Max(|a|) over the 15 points against speed"),
+                      ("gamma", "Gamma (Eq. 9) against speed"),
+                      ("ratio", "controlled / uncontrolled peak against speed")):
+        path = ctx.figure_path(f"speed_sweep_{kind}.png")
+        sw.plot(kind, path=path)
+        res.figures.append(Figure(ctx.rel(path), f"Beyond the paper: {cap}, one curve per design.", None))
+    g = sw.dataset["Gamma"].values
+    pk = sw.peak().values
+    rows = []
+    for k, name in enumerate(sw.designs):
+        rows.append(Row(f"{name}: Gamma at v_T = 0.025", None, float(g[k, np.argmin(abs(speeds - 0.025))])))
+        rows.append(Row(f"{name}: worst Gamma over 0.015-0.035", None,
+                        float(np.nanmax(g[k, (speeds >= 0.015 - 1e-9) & (speeds <= 0.035 + 1e-9)]))))
+        rows.append(Row(f"{name}: largest peak |a| over the sweep", None, float(np.nanmax(pk[k]))))
+    note = ("Issue 7 (robust design): the robust design is tuned for the worst Gamma over 0.015-0.035; compare its "
+            "'worst Gamma' row with that of ours-nonlinear (tuned at 0.025 alone).")
+    res.tables.append(Table("Operating range: Gamma and peaks of each design", rows, note=note))
+    limit = float(b.admissible_limit)
+    adm = admissible_speed(specs, limit, sweep=sw, params=ctx.params, threads=threads, xtol=1e-4)
+    ad = adm.to_dict()
+    rows = []
+    for name, e in ad["designs"].items():
+        rows.append(Row(f"{name}: admissible speed (Max|a| <= {limit:g} at all points)", None, e["admissible_speed"]))
+        rows.append(Row(f"{name}: gain over uncontrolled", None, e["gain_speed"]))
+    res.tables.append(Table("Admissible speed", rows, note=(
+        "Largest speed below which Max(|a|) stays under the limit, found by a bracketing root search between the "
+        "sweep's speeds (rollerbattery admissible-speed). Max(|a|) is not monotone in speed; the report gives the "
+        "first crossing from below; speeds to 1e-4.")))
+    path = ctx.figure_path("admissible_speed.png")
+    adm.plot(path=path)
+    res.figures.append(Figure(ctx.rel(path), f"Beyond the paper: admissible speeds for Max(|a|) <= {limit:g}.", None))
+    ctx.progress(1, 2)
+    mist = {}
+    for label, spec in [("paper-nonlinear", "paper-nonlinear")] + [(k, str(v)) for k, v in ours.items()
+                                                                   if k == "ours-nonlinear"]:
+        m = mistuning_study(spec, samples=b.mistuning_samples, spread=0.1, seed=b.seed, params=ctx.params,
+                            threads=threads)
+        t = m.table()["Gamma"]
+        mist[label] = t
+        path = ctx.figure_path(f"mistuning_{label}.png")
+        m.plot(path=path)
+        res.figures.append(Figure(ctx.rel(path), f"Beyond the paper: Gamma of {b.mistuning_samples} randomly mistuned "
+                                  f"copies of {label} (k, d, m each +/-10 %, uniform, seed {b.seed}).", None))
+        mn = ctx.data_path(f"mistuning_{label}.nc")
+        m.to_netcdf(mn)
+        res.netcdf.append(ctx.rel(mn))
+    rows = []
+    for label, t in mist.items():
+        for key in ("nominal", "median", "p5", "p95", "max", "uncontrolled", "benefit_kept_median",
+                    "benefit_kept_worst"):
+            if t.get(key) is not None:
+                rows.append(Row(f"{label}: Gamma {key}", None, float(t[key])))
+    res.tables.append(Table("Mistuning: spread of Gamma (+/-10 % on k, d, m of every absorber)", rows))
+    ctx.progress(2, 2)
+    res.data = {"sweep": sw.to_dict(), "admissible": ad, "mistuning": mist}
+    return res
+
+
+def _load_design(path) -> dict:
+    from .parameters import load_absorbers
+
+    return load_absorbers(path)
+
+
 def _mean_note(r, paper) -> str:
     """The caveat under a Table 7 comparison, with the range of our/paper ratios."""
     text = ("Shown without a tolerance (known to differ, issue 4). The paper does not state its averaging window "
