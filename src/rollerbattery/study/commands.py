@@ -59,6 +59,8 @@ def sweep_cmd(
     as_json: _JsonOpt = False,
     threads: _ThreadsOpt = None,
     rtol: _RtolOpt = 4e-3,
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", help="dask.distributed scheduler address, e.g. tcp://HOST:8786 (instead of local threads)")] = None,
     params: _ParamsOpt = None,
 ) -> None:
     """Transit of several absorber designs over a range of speeds: peak Max|a| and Gamma per design and speed."""
@@ -75,7 +77,19 @@ def sweep_cmd(
         pts = check_points(points)
     except ValueError as exc:
         _fail(str(exc))
-    res = speed_sweep(designs, v, p, solver, threads)
+    client = None
+    if scheduler is not None:
+        try:
+            from dask.distributed import Client
+
+            client = Client(scheduler, timeout=20)
+        except Exception as exc:  # no dask, bad address, unreachable scheduler
+            _fail(f"--scheduler {scheduler}: cannot connect ({exc})")
+    try:
+        res = speed_sweep(designs, v, p, solver, threads, client=client)
+    finally:
+        if client is not None:
+            client.close()
     if out is not None:
         res.to_netcdf(out)
     if plot is not None:

@@ -203,9 +203,16 @@ def group_batch(params: Parameters, designs: Sequence[Design], members: Sequence
     return batch, X
 
 
+def _grid_task(params: Parameters, designs: Sequence[Design], speed: float, solver) -> tuple:
+    """One (design group, speed) task on a remote worker: build the batch there, return plain arrays."""
+    batch, X = group_batch(params, designs, range(len(designs)), speed, solver)
+    r = batch.evaluate(X)
+    return r.gamma, r.mean, r.max, r.status, list(r.messages), r.nfev
+
+
 def evaluate_grid(designs: Sequence[Design], speeds: Sequence[float], params: Parameters | None = None,
                   solver=None, threads: int | None = None,
-                  progress: Callable[[int, int], Any] | None = None) -> GridOutcome:
+                  progress: Callable[[int, int], Any] | None = None, client=None) -> GridOutcome:
     """Integrate the transit of every design at every speed.
 
     One :class:`~rollerbattery.transit.batch.TransitBatch` per (design group, speed) is prepared in the
@@ -226,6 +233,9 @@ def evaluate_grid(designs: Sequence[Design], speeds: Sequence[float], params: Pa
         Worker threads (default: the machine's CPU count).
     progress : callable, optional
         Called as ``progress(done, total)`` after each (group, speed) task.
+    client : dask.distributed.Client, optional
+        Run the (group, speed) tasks on a Dask cluster instead of local threads: each task builds its
+        batch on the worker (the numbers are the same as a local run).
 
     Returns
     -------
@@ -247,6 +257,23 @@ def evaluate_grid(designs: Sequence[Design], speeds: Sequence[float], params: Pa
         for k, i in enumerate(groups[g]):
             out.gamma[i, s], out.mean[i, s], out.max[i, s] = r.gamma[k], r.mean[k], r.max[k]
             out.status[i, s], out.messages[i, s], out.nfev[i, s] = r.status[k], r.messages[k], r.nfev[k]
+
+    if client is not None:
+        futs = {client.submit(_grid_task, params, [designs[i] for i in groups[g]], float(speeds[s]), solver,
+                              pure=False): (g, int(s)) for g, s in tasks}
+        from dask.distributed import as_completed
+
+        for f in as_completed(list(futs)):
+            g, s = futs[f]
+            gm, mn, mx, st, msg, nf = f.result()
+            for k, i in enumerate(groups[g]):
+                out.gamma[i, s], out.mean[i, s], out.max[i, s] = gm[k], mn[k], mx[k]
+                out.status[i, s], out.messages[i, s], out.nfev[i, s] = st[k], msg[k], nf[k]
+            done += 1
+            if progress:
+                progress(done, len(tasks))
+        out.wall_s = time.perf_counter() - t0
+        return out
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=n_threads) as ex:
         pending: dict[concurrent.futures.Future, tuple[int, int]] = {}

@@ -289,7 +289,7 @@ class SweepResult:
 def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-nonsym,paper-nonlinear",
                 speeds: "str | Sequence[float]" = DEFAULT_SPEEDS, params: Parameters | None = None,
                 solver=None, threads: int | None = None,
-                progress: Callable[[int, int], Any] | None = None) -> SweepResult:
+                progress: Callable[[int, int], Any] | None = None, client=None) -> SweepResult:
     """Transit of every design at every speed (batch API, parallel threads).
 
     Parameters
@@ -307,6 +307,8 @@ def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-non
         Worker threads (default: the CPU count).
     progress : callable, optional
         ``progress(done, total)`` after each (design group, speed).
+    client : dask.distributed.Client, optional
+        Run the (design group, speed) tasks on a Dask cluster (same numbers as a local run).
 
     Returns
     -------
@@ -317,7 +319,7 @@ def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-non
     ds_designs = resolve_designs(designs)
     v = parse_speeds(speeds)
     params = params or Parameters()
-    out = evaluate_grid(ds_designs, v, params, solver, threads, progress)
+    out = evaluate_grid(ds_designs, v, params, solver, threads, progress, client)
     labels = [d.label for d in ds_designs]
     ds = xr.Dataset(
         {
