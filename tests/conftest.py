@@ -30,3 +30,42 @@ def bare(params):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def checkpoint_generation(path) -> int:
+    """Generation recorded in a DE checkpoint, -1 when it is missing or unreadable (plain data only)."""
+    from rollerbattery.design.evolution import read_checkpoint
+
+    try:
+        return int(read_checkpoint(path)["meta"]["generation"])
+    except (OSError, ValueError, KeyError):
+        return -1
+
+
+def run_and_kill(cmd, checkpoint, log, at_generation: int, timeout: float = 300.0, env=None) -> int:
+    """Start ``cmd``, SIGKILL it once ``checkpoint`` holds generation ``at_generation``; the generation killed at.
+
+    Fails (with the process log) if the process ends by itself first or the generation is not reached
+    within ``timeout`` seconds; never leaves the process running.
+    """
+    import signal
+    import subprocess
+    import time
+
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.poll() is None:
+            if Path(checkpoint).exists() and checkpoint_generation(checkpoint) >= at_generation:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, Path(log).read_text()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    return checkpoint_generation(checkpoint)

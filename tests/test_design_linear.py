@@ -1,17 +1,15 @@
 """Linear absorber design of the battery (paper Table 3) and the frc / design-linear commands."""
 
 import json
-import signal
 import subprocess
 import sys
-import time
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rollerbattery.design.evolution import read_checkpoint
+from conftest import checkpoint_generation, run_and_kill
 from rollerbattery.design.linear import (DesignInputError, battery_bounds, battery_problem, design_battery,
                                          paper_table3)
 from rollerbattery.design.objectives import frc_objective
@@ -161,41 +159,15 @@ def test_cli_refuses_bad_structure_and_foreign_checkpoint(tmp_path, problems):
         design_battery("skew", popsize=6, generations=4, resume=bad, problem=problems["skew"])
 
 
-def _generation(path: Path) -> int:
-    try:
-        return int(read_checkpoint(path)["meta"]["generation"])
-    except (OSError, ValueError, KeyError):
-        return -1
-
-
 def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     ck = tmp_path / "run.npz"
-    log = tmp_path / "log.txt"
-    with open(log, "wb") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "rollerbattery.cli", "design-linear", *RUN,
-                                 "--checkpoint", str(ck), "--json"], stdout=fh, stderr=subprocess.STDOUT)
-    try:
-        deadline = time.monotonic() + 120
-        gen = -1
-        while time.monotonic() < deadline and proc.poll() is None:
-            gen = _generation(ck) if ck.exists() else -1
-            if gen >= 8:
-                break
-            time.sleep(0.02)
-        assert proc.poll() is None, log.read_text()
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == -signal.SIGKILL
-    killed_at = _generation(ck)
+    killed_at = run_and_kill([sys.executable, "-m", "rollerbattery.cli", "design-linear", *RUN, "--checkpoint", str(ck),
+                              "--json"], ck, tmp_path / "log.txt", 8, timeout=120)
     assert 8 <= killed_at < GENS
     d = json.loads(cli("design-linear", *RUN, "--resume", str(ck), "--json").stdout)
     assert d["absorbers"] == reference_run["absorbers"]
     assert d["objective"] == reference_run["objective"] and d["generations"] == GENS
-    assert _generation(ck) == GENS  # checkpointing continued into the resumed file
+    assert checkpoint_generation(ck) == GENS  # checkpointing continued into the resumed file
 
 
 def test_cli_dask_scheduler_gives_the_local_design(reference_run):

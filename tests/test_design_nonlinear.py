@@ -1,15 +1,15 @@
 """Nonlinear absorber design on the transit (issue 5; multi-speed aggregation, issue 7 item 3) and compare."""
 
 import json
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
+
+from conftest import checkpoint_generation, run_and_kill
 
 from rollerbattery.cli import app
 from rollerbattery.design.evolution import read_checkpoint
@@ -187,34 +187,11 @@ def reference_run():
     return design_nonlinear(**KILL_RUN).to_dict()
 
 
-def _generation(path) -> int:
-    try:
-        return int(read_checkpoint(path)["meta"]["generation"])
-    except (OSError, ValueError, KeyError):
-        return -1
-
-
 def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     ck = tmp_path / "run.npz"
-    log = tmp_path / "log.txt"
-    with open(log, "wb") as fh:
-        proc = subprocess.Popen([sys.executable, "-m", "rollerbattery.cli", "design-nonlinear", *KILL_ARGS,
-                                 "--checkpoint", str(ck), "--json"], stdout=fh, stderr=subprocess.STDOUT)
-    try:
-        deadline = time.monotonic() + 300  # start-up may include a numba (re)compilation
-        while time.monotonic() < deadline and proc.poll() is None:
-            if ck.exists() and _generation(ck) >= 5:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, log.read_text()
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == -signal.SIGKILL
-    killed_at = _generation(ck)  # the checkpoint is whole (atomic rename), never half-written
+    # start-up may include a numba (re)compilation; the checkpoint is whole (atomic rename), never half-written
+    killed_at = run_and_kill([sys.executable, "-m", "rollerbattery.cli", "design-nonlinear", *KILL_ARGS,
+                              "--checkpoint", str(ck), "--json"], ck, tmp_path / "log.txt", 5)
     assert 5 <= killed_at < KILL_RUN["generations"]
     out = tmp_path / "ours.toml"
     p = subprocess.run([sys.executable, "-m", "rollerbattery.cli", "design-nonlinear", *KILL_ARGS, "--resume",
@@ -223,7 +200,7 @@ def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     d = json.loads(p.stdout)
     assert set(d) == ISSUE_KEYS
     assert d["absorbers"] == reference_run["absorbers"] and d["gamma"] == reference_run["gamma"]
-    assert d["generations"] == KILL_RUN["generations"] and _generation(ck) == KILL_RUN["generations"]
+    assert d["generations"] == KILL_RUN["generations"] and checkpoint_generation(ck) == KILL_RUN["generations"]
     assert {n: {f: getattr(a, f) for f in ("f", "zeta", "xi_k", "xi_d", "x")}
             for n, a in load_absorbers(out).items()} == d["absorbers"]
 

@@ -3,16 +3,14 @@
 import concurrent.futures
 import json
 import os
-import signal
-import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import run_and_kill
 from rollerbattery.design.evolution import EvolutionResult, evolve, read_checkpoint
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -175,14 +173,6 @@ print("finished")
 """
 
 
-def _checkpoint_generation(path):
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return json.loads(str(z["meta"][()]))["generation"]
-    except (OSError, ValueError, KeyError):
-        return -1
-
-
 def test_checkpoint_kill_and_resume(tmp_path):
     full = evolve(rosenbrock, ROSEN_BOUNDS, popsize=25, generations=30, seed=5)
 
@@ -190,26 +180,8 @@ def test_checkpoint_kill_and_resume(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(textwrap.dedent(SCRIPT.format(bounds=ROSEN_BOUNDS, ckpt=str(ckpt))))
     env = dict(os.environ, PYTHONPATH=str(SRC) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    log = tmp_path / "run.log"
-    with open(log, "wb") as out:
-        proc = subprocess.Popen([sys.executable, str(script)], stdout=out, stderr=subprocess.STDOUT, env=env)
-    try:
-        deadline = time.monotonic() + 30.0
-        gen = -1
-        while time.monotonic() < deadline:
-            gen = _checkpoint_generation(ckpt) if ckpt.exists() else -1
-            if gen >= 5 or proc.poll() is not None:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, log.read_text()
-        assert gen >= 5
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=10)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == -signal.SIGKILL
+    killed_at = run_and_kill([sys.executable, str(script)], ckpt, tmp_path / "run.log", 5, timeout=30.0, env=env)
+    assert killed_at >= 5
 
     # loadable without pickles, and killed mid-way
     with np.load(ckpt, allow_pickle=False) as z:
