@@ -16,30 +16,28 @@ from rollerbattery.model.system import _gather
 
 
 @numba.njit(cache=True)
-def _vehicle_local(t, seg, q, qd, node_x, node_dof, iu, iw, speed):
+def _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd):
+    """Vehicle element's local coordinates (uv, uvd) and inputs N_a, N_b (w, wd) on cable element seg.
+
+    Returns the global indices (ia, ib) of the element's nodes, -1 for a fixed support.
+    """
     xa, xb = node_x[seg], node_x[seg + 1]
     he = xb - xa
     xT = node_x[0] + speed * t
-    w = np.empty(2)
-    wd = np.empty(2)
     w[0] = (xb - xT) / he
     w[1] = (xT - xa) / he
     wd[0] = -speed / he
     wd[1] = speed / he
     ia, ib = node_dof[seg], node_dof[seg + 1]
-    uv = np.zeros(4)
-    uvd = np.zeros(4)
-    if ia >= 0:
-        uv[0] = q[ia]
-        uvd[0] = qd[ia]
-    if ib >= 0:
-        uv[1] = q[ib]
-        uvd[1] = qd[ib]
+    uv[0] = q[ia] if ia >= 0 else 0.0
+    uvd[0] = qd[ia] if ia >= 0 else 0.0
+    uv[1] = q[ib] if ib >= 0 else 0.0
+    uvd[1] = qd[ib] if ib >= 0 else 0.0
     uv[2] = q[iu]
     uv[3] = q[iw]
     uvd[2] = qd[iu]
     uvd[3] = qd[iw]
-    return uv, uvd, w, wd, ia, ib
+    return ia, ib
 
 
 @numba.njit(cache=True)
@@ -85,22 +83,7 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
         for m in range(A_cnt[a]):
             F[A_idx[a, m]] -= A_coef[a, m] * fu[a]
     # vehicle on cable element seg
-    xa, xb = node_x[seg], node_x[seg + 1]
-    he = xb - xa
-    xT = node_x[0] + speed * t
-    w[0] = (xb - xT) / he
-    w[1] = (xT - xa) / he
-    wd[0] = -speed / he
-    wd[1] = speed / he
-    ia, ib = node_dof[seg], node_dof[seg + 1]
-    uv[0] = q[ia] if ia >= 0 else 0.0
-    uvd[0] = qd[ia] if ia >= 0 else 0.0
-    uv[1] = q[ib] if ib >= 0 else 0.0
-    uvd[1] = qd[ib] if ib >= 0 else 0.0
-    uv[2] = q[iu]
-    uv[3] = q[iw]
-    uvd[2] = qd[iu]
-    uvd[3] = qd[iw]
+    ia, ib = _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd)
     vehicle_eval(uv, uvd, w, wd, z2, pv, Mv, fv)
     if ia >= 0:
         F[ia] -= fv[0]
@@ -166,7 +149,8 @@ def transit_energy(t, seg, q, qd, out, data):
     u = _gather(A_idx, A_coef, A_cnt, q)
     ud = _gather(A_idx, A_coef, A_cnt, qd)
     Eb, Ltb, Pb, Tb, Vb = battery_energy(u, ud, h, hd, hdd, pb)
-    uv, uvd, w, wd, ia, ib = _vehicle_local(t, seg, q, qd, node_x, node_dof, iu, iw, speed)
+    uv, uvd, w, wd = np.empty(4), np.empty(4), np.empty(2), np.empty(2)
+    _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd)
     Ev, Ltv, Pv, Tv, Vv = vehicle_energy(uv, uvd, w, wd, np.zeros(2), pv)
     # linear continua: 1/2 q' M_lin q' is in neither element; M_lin = blocks used above
     n = q.shape[0]

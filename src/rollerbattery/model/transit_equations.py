@@ -25,11 +25,10 @@ step on the element of that step.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from .derive import generated
-from .grip import GripLaw, separation
+from .grip import GripLaw
 
 __all__ = ["TransitEquations"]
 
@@ -47,7 +46,7 @@ class TransitEquations:
     Attributes
     ----------
     data : tuple
-        The arrays the compiled kernels take (see :func:`make_kernels`).
+        The arrays the compiled kernels take (order in ``model/_kernels_template.py``).
     grip : GripLaw
         Eqs. 1-2 for this speed.
     breakpoints : ndarray
@@ -86,7 +85,8 @@ class TransitEquations:
         pv = system.p_vehicle
         Mv = np.zeros((4, 4))
         gen.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), pv, Mv, np.zeros(4))
-        M_c = system.M_lin[np.ix_(cset, cset)].copy()
+        Mlin_cc = system.M_lin[np.ix_(cset, cset)].copy()
+        M_c = Mlin_cc.copy()
         iu, iw = ix["u_cab"], ix["w_cab"]
         for a, ia in ((2, iu), (3, iw)):
             for b, ib in ((2, iu), (3, iw)):
@@ -121,7 +121,7 @@ class TransitEquations:
                      node_dof, np.int64(iu), np.int64(iw), float(self.speed), self.grip.coefficients(),
                      self.grip.arrival.copy(), self.K_ptr, self.K_idx, self.K_val, system.D.copy(), bset, cset,
                      g2b, self.Minv_c, self.Mlin_bb, np.array(loc, dtype=np.int64), bl_idx, bl_coef, bl_cnt,
-                     system.M_lin[np.ix_(cset, cset)].copy())
+                     Mlin_cc)
         self.work_shape = (n, len(gen.BATTERY_COORDS), len(bset))
         g = self.grip
         bp = [0.0, g.duration]
@@ -165,16 +165,20 @@ class TransitEquations:
         if not np.array_equal(Mv, M0) or np.abs(Mv[:2]).max() > 0:
             raise RuntimeError("vehicle mass matrix is not constant on the cabin DOFs: block solve invalid")
 
-    def segment(self, t: float) -> int:
+    def segment(self, t):
         """Index e of the cable element under the grip at time t (0-based, clipped to the span).
 
         Parameters
         ----------
-        t : float
-            time (nondimensional)
+        t : float or ndarray
+            time(s) (nondimensional)
+
+        Returns
+        -------
+        int, or ndarray of int64 for an array ``t``
         """
-        e = int(np.searchsorted(self.node_times, t, side="right")) - 1
-        return min(max(e, 0), len(self.node_times) - 2)
+        e = np.clip(np.searchsorted(self.node_times, t, side="right") - 1, 0, len(self.node_times) - 2)
+        return e.astype(np.int64) if np.ndim(e) else int(e)
 
     def accel(self, t: float, q: np.ndarray, qd: np.ndarray, seg: int | None = None) -> np.ndarray:
         """q'' of the transit at time t, shape (n,).
@@ -189,7 +193,7 @@ class TransitEquations:
             cable element under the grip (default: from t)
         """
         out = np.empty(self.system.n)
-        kernels()[0](t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
+        self._gen.transit_accel(t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
         return out
 
     def work(self) -> tuple:
@@ -203,32 +207,25 @@ class TransitEquations:
         in h, so this is exact; the exponential integrator integrates G_h h(t) analytically.
         """
         n = self.system.n
-        k = self._gen.accel_given_h
-        G = np.zeros((n, 8))
-        q0 = np.zeros(n)
         t = 0.5 * (self.node_times[0] + self.node_times[1])
-        for i in range(8):
+        q0 = np.zeros(n)
+        cols = np.empty((9, n))  # row 0: no grip load; row 1 + i: unit separation at roller i
+        for k in range(9):
             work = self.work()
-            work[0][:] = 0.0
-            work[1][:] = 0.0
-            work[2][:] = 0.0
-            work[0][i] = 1.0
-            out = np.empty(n)
-            k(t, 0, q0, q0, out, self.data, work)
-            G[:, i] = out
-        work = self.work()
-        for a in work[:3]:
-            a[:] = 0.0
-        out = np.empty(n)
-        k(t, 0, q0, q0, out, self.data, work)
-        if np.abs(out).max() > 1e-14:
+            for a in work[:3]:
+                a[:] = 0.0
+            if k:
+                work[0][k - 1] = 1.0
+            self._gen.accel_given_h(t, 0, q0, q0, cols[k], self.data, work)
+        if np.abs(cols[0]).max() > 1e-14:
             raise RuntimeError("the unloaded model is not at rest: reference state inconsistent")
+        G = cols[1:].T.copy()
         return G
 
     def rhs(self):
         """y' = g(t, y) with y = [q, q'] (plain Python callable, for reference integrators)."""
         n = self.system.n
-        k = kernels()[0]
+        k = self._gen.transit_accel
         data = self.data
         work = self.work()
 
@@ -256,7 +253,7 @@ class TransitEquations:
             cable element under the grip (default: from t)
         """
         out = np.empty(3)
-        kernels()[2](t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
+        self._gen.transit_energy(t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
         return out
 
     def points(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -270,31 +267,9 @@ class TransitEquations:
             generalized coordinates, velocities and accelerations
         """
         out = np.empty((len(self._gen.BATTERY_POINTS), 3, 2))
-        kernels()[1](t, q, qd, qdd, out, self.data)
+        self._gen.transit_points(t, q, qd, qdd, out, self.data)
         return out
 
 
 def _group(dof: str) -> str:
     return "cable" if dof.startswith("X_") or dof in ("u_cab", "w_cab") else "battery"
-
-
-def make_kernels(gen):
-    """The compiled (accel, points, energy) kernels of a generated module ``gen``.
-
-    Parameters
-    ----------
-    gen : module
-        the generated model module, from :func:`rollerbattery.model.derive.generated`
-    """
-    return gen.transit_accel, gen.transit_points, gen.transit_energy
-
-
-_KERNELS: tuple | None = None
-
-
-def kernels() -> tuple:
-    """The compiled (accel, points, energy) kernels (compiled on first use)."""
-    global _KERNELS
-    if _KERNELS is None:
-        _KERNELS = make_kernels(generated())
-    return _KERNELS

@@ -35,6 +35,60 @@ def _f(t, seg, y, k, n, data, work):
 
 
 @numba.njit(cache=True)
+def _initial_samples(y, t_start, t_out, y_out):
+    """Fill the samples at or before ``t_start`` with the initial state; the index of the next one."""
+    j = 0
+    while j < t_out.shape[0] and t_out[j] <= t_start:
+        y_out[j, :] = y
+        j += 1
+    return j
+
+
+@numba.njit(cache=True)
+def _clip_step(t, h, t_b, h_max):
+    """The next step size, never past the breakpoint ``t_b``; (h, last step of the interval)."""
+    if h > h_max:
+        h = h_max
+    if t + h >= t_b - 1e-12 * (1.0 + abs(t_b)):
+        return t_b - t, True
+    return h, False
+
+
+@numba.njit(cache=True)
+def _error_norm(e, y, ynew, rtol, atol, ymax):
+    """RMS of e_i / (atol_i + rtol max(|y_i|, |ynew_i|)), and whether ynew is finite and within ymax."""
+    m = y.shape[0]
+    err = 0.0
+    finite = True
+    for i in range(m):
+        sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+        err += (e[i] / sc) * (e[i] / sc)
+        if not (abs(ynew[i]) <= ymax):
+            finite = False
+    return math.sqrt(err / m), finite
+
+
+@numba.njit(cache=True)
+def _grow(err, err_old):
+    """Step-size factor after an accepted step: PI controller for a 2nd/3rd-order error (exponent 1/3)."""
+    fac = 0.9 * err ** (-1.0 / 3.0 + 0.08 * 0.75) * err_old ** 0.08 if err > 0 else 5.0
+    return min(5.0, max(0.2, fac))
+
+
+@numba.njit(cache=True)
+def _shrink(err):
+    """Step-size factor after a rejected step."""
+    return max(0.2, 0.9 * err ** (-1.0 / 3.0))
+
+
+@numba.njit(cache=True)
+def _nan_tail(y_out, j_out):
+    """Mark the samples the integration did not reach."""
+    for j in range(j_out, y_out.shape[0]):
+        y_out[j, :] = np.nan
+
+
+@numba.njit(cache=True)
 def sample_points(t_out, y_out, a_out, data, n_points, pts_out):
     """Point kinematics (positions, velocities, accelerations) at the samples from q, q', q''."""
     m = y_out.shape[1]
@@ -49,19 +103,14 @@ def sample_points(t_out, y_out, a_out, data, n_points, pts_out):
 
 
 @numba.njit(cache=True)
-def sample_kinematics(t_out, y_out, seg_out, data, work, n_points, qdd_out, pts_out):
-    """q'' and the point kinematics (positions, velocities, accelerations) at the samples."""
-    m = y_out.shape[1]
-    n = m // 2
-    buf = np.empty((n_points, 3, 2))
+def sample_accelerations(t_out, y_out, seg_out, data, work, qdd_out):
+    """q'' at the samples from the model (for integrators without an acceleration dense output)."""
+    n = y_out.shape[1] // 2
     for j in range(t_out.shape[0]):
         if not (y_out[j, 0] == y_out[j, 0]):
             qdd_out[j, :] = np.nan
-            pts_out[j] = np.nan
             continue
         transit_accel(t_out[j], seg_out[j], y_out[j, :n], y_out[j, n:], qdd_out[j], data, work)
-        transit_points(t_out[j], y_out[j, :n], y_out[j, n:], qdd_out[j], buf, data)
-        pts_out[j] = buf
 
 
 @numba.njit(cache=True)
@@ -88,11 +137,7 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
     nacc = 0
     nrej = 0
     n_out = t_out.shape[0]
-    j_out = 0
-    while j_out < n_out and t_out[j_out] <= t_start:
-        for i in range(m):
-            y_out[j_out, i] = y[i]
-        j_out += 1
+    j_out = _initial_samples(y, t_start, t_out, y_out)
     t = t_start
     h = h_init
     err_old = 1e-4
@@ -114,11 +159,7 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
             if nacc + nrej >= max_steps:
                 status = 1
                 break
-            if h > h_max:
-                h = h_max
-            if t + h >= t_b - 1e-12 * (1.0 + abs(t_b)):
-                h = t_b - t
-                last = True
+            h, last = _clip_step(t, h, t_b, h_max)
             if h < 1e-12 * (1.0 + abs(t)):
                 status = 2
                 break
@@ -132,15 +173,9 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
                 ynew[i] = y[i] + h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
             _f(t + h, sg, ynew, k4, n, data, work)
             nfev += 3
-            err = 0.0
-            finite = True
             for i in range(m):
-                e = h * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 0.125 * k4[i])
-                sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-                err += (e / sc) * (e / sc)
-                if not (abs(ynew[i]) <= ymax):
-                    finite = False
-            err = math.sqrt(err / m)
+                yt[i] = h * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 0.125 * k4[i])
+            err, finite = _error_norm(yt, y, ynew, rtol, atol, ymax)
             if not finite or not (err == err):
                 if h < 1e-9 * (1.0 + abs(t)):
                     status = 3
@@ -159,8 +194,7 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
                     for i in range(m):
                         y_out[j_out, i] = h00 * y[i] + h10 * h * k1[i] + h01 * ynew[i] + h11 * h * k4[i]
                     j_out += 1
-                fac = 0.9 * err ** (-1.0 / 3.0 + 0.08 * 0.75) * err_old ** 0.08 if err > 0 else 5.0
-                fac = min(5.0, max(0.2, fac))
+                fac = _grow(err, err_old)
                 err_old = max(err, 1e-4)
                 t = t + h
                 for i in range(m):
@@ -169,16 +203,14 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
                 nacc += 1
                 h = h * fac
             else:
-                h = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                h = h * _shrink(err)
                 last = False
                 nrej += 1
         if status != 0:
             break
         if t >= t_end - 1e-12 * (1.0 + abs(t_end)):
             break
-    for j in range(j_out, n_out):
-        for i in range(m):
-            y_out[j, i] = np.nan
+    _nan_tail(y_out, j_out)
     return status, t, nfev, nacc, nrej
 
 
@@ -281,11 +313,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
     nacc = 0
     nrej = 0
     n_out = t_out.shape[0]
-    j_out = 0
-    while j_out < n_out and t_out[j_out] <= t_start:
-        for i in range(m):
-            y_out[j_out, i] = y[i]
-        j_out += 1
+    j_out = _initial_samples(y, t_start, t_out, y_out)
     t = t_start
     h = h_init
     err_old = 1e-4
@@ -383,11 +411,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
             if nacc + nrej >= max_steps:
                 status = 1
                 break
-            if h > h_max:
-                h = h_max
-            if t + h >= t_b - 1e-12 * (1.0 + abs(t_b)):
-                h = t_b - t
-                last = True
+            h, last = _clip_step(t, h, t_b, h_max)
             if h < 1e-12 * (1.0 + abs(t)):
                 status = 2
                 break
@@ -441,14 +465,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                 dz[k] = z4[k] - z2
             _to_phys(z4, Vr, Vi, wgt, ynew)
             _to_phys(dz, Vr, Vi, wgt, yt)
-            err = 0.0
-            finite = True
-            for i in range(m):
-                sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-                err += (yt[i] / sc) * (yt[i] / sc)
-                if not (abs(ynew[i]) <= ymax):
-                    finite = False
-            err = math.sqrt(err / m)
+            err, finite = _error_norm(yt, y, ynew, rtol, atol, ymax)
             if not finite or not (err == err):
                 if h < 1e-9 * (1.0 + abs(t)):
                     status = 3
@@ -505,8 +522,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                             s_ += Gh[i, j] * hv1[j]
                         a_out[j_out, i] = s_
                     j_out += 1
-                fac = 0.9 * err ** (-1.0 / 3.0 + 0.08 * 0.75) * err_old ** 0.08 if err > 0 else 5.0
-                fac = min(5.0, max(0.2, fac))
+                fac = _grow(err, err_old)
                 err_old = max(err, 1e-4)
                 t = t + h
                 for i in range(m):
@@ -519,19 +535,15 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                     nfev += 1
                 h = h * fac
             else:
-                h = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                h = h * _shrink(err)
                 last = False
                 nrej += 1
         if status != 0:
             break
         if t >= t_end - 1e-12 * (1.0 + abs(t_end)):
             break
-    for j in range(j_out, n_out):
-        for i in range(n):
-            a_out[j, i] = np.nan
-    for j in range(j_out, n_out):
-        for i in range(m):
-            y_out[j, i] = np.nan
+    _nan_tail(a_out, j_out)
+    _nan_tail(y_out, j_out)
     return status, t, nfev, nacc, nrej
 
 

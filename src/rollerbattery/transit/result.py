@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from ..model.system import POINTS
-from ..parameters import ABSORBER_NAMES
 from .integrator import compiled
 from .simulate import Prepared, status_message
 
@@ -264,7 +263,7 @@ def _cabin_coordinates(eq, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np
     iu, iw = sysm.index("u_cab"), sysm.index("w_cab")
     nodes = sysm.nodes
     xT = nodes[0] + eq.speed * t
-    e = np.clip(np.searchsorted(eq.node_times, t, side="right") - 1, 0, len(nodes) - 2)
+    e = eq.segment(t)
     Na = (nodes[e + 1] - xT) / (nodes[e + 1] - nodes[e])
     qz = np.concatenate([q, np.zeros((len(t), 1))], axis=1)  # column -1: a fixed support node
     ia, ib = eq.node_dof[e], eq.node_dof[e + 1]
@@ -275,5 +274,3 @@ def _cabin_coordinates(eq, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np
     theta = np.arctan2(s @ ehor, -(s @ evert))
     return theta, ell - cab.arm_length
 
-
-ABSORBERS = ABSORBER_NAMES

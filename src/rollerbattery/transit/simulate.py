@@ -32,9 +32,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..model.system import POINTS, System
+from ..model.system import System
 from ..model.transit_equations import TransitEquations
-from ..parameters import ABSORBER_NAMES, Parameters
+from ..parameters import Parameters
 from .integrator import STATUS, compiled
 from .operators import ModalOperators, element_operators
 
@@ -118,7 +118,6 @@ class Prepared:
     seg: np.ndarray
     opi: np.ndarray
     t_out: np.ndarray
-    prepare_s: float = 0.0
     _arrays: tuple = field(default=(), repr=False)
 
     @property
@@ -148,7 +147,6 @@ def prepare(params: Parameters, speed: float | None = None, solver: Solver | Non
     Prepared
     """
     solver = solver or Solver()
-    t0 = time.perf_counter()
     system = System(params, vehicle=True)
     eq = TransitEquations(system, speed)
     T = eq.grip.duration
@@ -168,7 +166,7 @@ def prepare(params: Parameters, speed: float | None = None, solver: Solver | Non
         bp, seg = eq.breakpoints, eq.segments
         opi = np.zeros_like(seg)
         arrays = ()
-    return Prepared(eq, solver, operators, bp, seg, opi, t_out, time.perf_counter() - t0, arrays)
+    return Prepared(eq, solver, operators, bp, seg, opi, t_out, arrays)
 
 
 @lru_cache(maxsize=16)
@@ -216,9 +214,7 @@ def run(prep: Prepared, p_battery: np.ndarray | None = None) -> tuple[int, float
     else:
         st, t, nfev, nacc, nrej = mod.bs3(y0, 0.0, T, prep.breakpoints, prep.seg, s.rtol, atol, 1e-3, s.max_step,
                                      s.max_steps, s.divergence, prep.t_out, y, data, work)
-        seg_out = np.array([eq.segment(tt) for tt in prep.t_out], dtype=np.int64)
-        mod.sample_kinematics(prep.t_out, y, seg_out, data, work, len(eq._gen.BATTERY_POINTS), a,
-                              np.empty((len(prep.t_out), len(eq._gen.BATTERY_POINTS), 3, 2)))
+        mod.sample_accelerations(prep.t_out, y, eq.segment(prep.t_out), data, work, a)
     return int(st), float(t), {"nfev": int(nfev), "n_accepted": int(nacc), "n_rejected": int(nrej)}, y, a
 
 
@@ -273,6 +269,3 @@ def status_message(status: int, t_reached: float) -> str:
         return "success"
     return f"{STATUS.get(status, 'unknown failure')} at t = {t_reached:.6g}"
 
-
-ABSORBERS = ABSORBER_NAMES
-OUTPUT_POINTS = POINTS
