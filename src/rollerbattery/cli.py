@@ -34,6 +34,40 @@ def _load(params: Path | None, absorbers: str | None):
     except _params.ParameterError as exc:
         _fail(str(exc))
 
+def _dask_client(scheduler: str | None, timeout: float = 15.0):
+    """A ``dask.distributed.Client`` for ``--scheduler ADDR`` (None without it); exit 2 when it cannot connect."""
+    if scheduler is None:
+        return None
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        _fail("--scheduler needs dask.distributed (pip install 'rollerbattery[dask]')")
+    try:
+        return Client(scheduler, timeout=timeout)
+    except Exception as exc:  # noqa: BLE001 - any connection failure
+        _fail(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})")
+
+
+def _check_de_options(generations: int, popsize: int, mutation: float, recombination: float,
+                      workers: int | None, scheduler: str | None, checkpoint: Path | None,
+                      resume: Path | None) -> None:
+    """Refuse out-of-range Differential-Evolution options (exit 2, naming the option and its range)."""
+    if generations < 0:
+        _fail(f"--generations {generations}: must be >= 0")
+    if popsize < 5:
+        _fail(f"--popsize {popsize}: must be >= 5")
+    if not 0 < mutation <= 2:
+        _fail(f"--mutation {mutation}: allowed range (0, 2]")
+    if not 0 <= recombination <= 1:
+        _fail(f"--recombination {recombination}: allowed range [0, 1]")
+    if workers is not None and scheduler is not None:
+        _fail("give at most one of --workers N and --scheduler ADDR")
+    if workers is not None and workers < 1:
+        _fail(f"--workers {workers}: must be >= 1")
+    for opt, path in (("--checkpoint", checkpoint), ("--resume", resume)):
+        if path is not None and path.suffix.lower() not in (".npz", ".json"):
+            _fail(f"{opt} {path}: the file must end in .npz or .json")
+
 
 @app.command("params")
 def params_cmd(params: ParamsOpt = None) -> None:
@@ -114,16 +148,7 @@ def reproduce(
         _fail(f"--workers {workers}: give a positive number of processes or -1")
     _load(params, None)  # refuse a bad file before any work
     t0 = time.perf_counter()
-    client = None
-    if scheduler is not None:
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            _fail("--scheduler needs dask.distributed: pip install 'rollerbattery[dask]'")
-        try:
-            client = Client(scheduler, timeout=30)
-        except (OSError, TimeoutError) as exc:
-            _fail(f"--scheduler {scheduler}: cannot connect ({exc})")
+    client = _dask_client(scheduler, timeout=30)
     try:
         doc = run_reproduction(out, BUDGETS[budget], params=params, workers=client if client is not None else workers,
                                progress=True)
@@ -248,21 +273,7 @@ def design_linear(
         _fail(f"--load {load!r}: allowed values are {', '.join(_LOADS)}")
     if objective is not None and objective not in _OBJECTIVES:
         _fail(f"--objective {objective!r}: allowed values are {', '.join(_OBJECTIVES)}")
-    if generations < 0:
-        _fail(f"--generations {generations}: must be >= 0")
-    if popsize < 5:
-        _fail(f"--popsize {popsize}: must be >= 5")
-    if not 0 < mutation <= 2:
-        _fail(f"--mutation {mutation}: allowed range (0, 2]")
-    if not 0 <= recombination <= 1:
-        _fail(f"--recombination {recombination}: allowed range [0, 1]")
-    if workers is not None and scheduler is not None:
-        _fail("give at most one of --workers N and --scheduler ADDR")
-    if workers is not None and workers < 1:
-        _fail(f"--workers {workers}: must be >= 1")
-    for opt, path in (("--checkpoint", checkpoint), ("--resume", resume)):
-        if path is not None and path.suffix.lower() not in (".npz", ".json"):
-            _fail(f"{opt} {path}: the file must end in .npz or .json")
+    _check_de_options(generations, popsize, mutation, recombination, workers, scheduler, checkpoint, resume)
     if resume is not None and not resume.is_file():
         _fail(f"--resume {resume}: no such checkpoint file")
     if structure is not None and params is not None:
@@ -274,18 +285,8 @@ def design_linear(
     from .design.console import print_design
 
     show = sys.stderr.isatty() if progress is None else progress
-    client = None
-    pool = workers
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            _fail("--scheduler needs dask.distributed (pip install 'rollerbattery[dask]')")
-        try:
-            client = Client(scheduler, timeout=15)
-        except Exception as exc:  # noqa: BLE001 - any connection failure
-            _fail(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})")
-        pool = client
+    client = _dask_client(scheduler)
+    pool = workers if client is None else client
     settings = dict(popsize=popsize, mutation=mutation, recombination=recombination, generations=generations,
                     seed=seed, workers=pool, checkpoint=checkpoint, resume=resume, progress=show)
     try:
@@ -438,8 +439,6 @@ def cycle(
 
 # -- issue 5 (and issue 7 item 3): nonlinear absorber design on the transit, comparison ----------------
 def _speed_list(text: str, opt: str) -> list[float]:
-    import math as _m
-
     vals = []
     for tok in text.split(","):
         tok = tok.strip()
@@ -511,18 +510,7 @@ def design_nonlinear_cmd(
     if budget not in _nl.BUDGETS:
         _fail(f"--budget {budget!r}: allowed values are {', '.join(_nl.BUDGETS)}")
     gens = _nl.BUDGETS[budget] if generations is None else generations
-    if gens < 0:
-        _fail(f"--generations {gens}: must be >= 0")
-    if popsize < 5:
-        _fail(f"--popsize {popsize}: must be >= 5")
-    if not 0 < mutation <= 2:
-        _fail(f"--mutation {mutation}: allowed range (0, 2]")
-    if not 0 <= recombination <= 1:
-        _fail(f"--recombination {recombination}: allowed range [0, 1]")
-    if workers is not None and scheduler is not None:
-        _fail("give at most one of --workers N and --scheduler ADDR")
-    if workers is not None and workers < 1:
-        _fail(f"--workers {workers}: must be >= 1")
+    _check_de_options(gens, popsize, mutation, recombination, workers, scheduler, checkpoint, resume)
     if not (0 < sample_rate < 1e4):
         _fail(f"--sample-rate {sample_rate}: allowed range (0, 1e4)")
     ws = [] if warm_start.strip() == "none" else [t.strip() for t in warm_start.split(",")]
@@ -538,9 +526,6 @@ def design_nonlinear_cmd(
         if not (0 < lo < hi < 100):
             _fail(f"--x-range {x_range}: need 0 < LOW < HIGH < 100")
         space_opts["x_range"] = (lo, hi)
-    for opt, path in (("--checkpoint", checkpoint), ("--resume", resume)):
-        if path is not None and path.suffix.lower() not in (".npz", ".json"):
-            _fail(f"{opt} {path}: the file must end in .npz or .json")
     if resume is not None and not resume.is_file():
         _fail(f"--resume {resume}: no such checkpoint file")
     if from_linear is not None and not from_linear.is_file():
@@ -558,16 +543,7 @@ def design_nonlinear_cmd(
                    + (" ..." if len(outside) > 4 else ""), err=True)
 
     show = sys.stderr.isatty() if progress is None else progress
-    client = None
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            _fail("--scheduler needs dask.distributed (pip install 'rollerbattery[dask]')")
-        try:
-            client = Client(scheduler, timeout=15)
-        except Exception as exc:  # noqa: BLE001 - any connection failure
-            _fail(f"--scheduler {scheduler}: cannot connect ({type(exc).__name__}: {exc})")
+    client = _dask_client(scheduler)
     try:
         result = _nl.design_nonlinear(p, vs, aggregate=aggregate, weights=w, from_linear=from_linear, space=space,
                                       warm_start=ws, popsize=popsize, mutation=mutation,

@@ -77,14 +77,9 @@ def sweep_cmd(
         pts = check_points(points)
     except ValueError as exc:
         _fail(str(exc))
-    client = None
-    if scheduler is not None:
-        try:
-            from dask.distributed import Client
+    from ..cli import _dask_client
 
-            client = Client(scheduler, timeout=20)
-        except Exception as exc:  # no dask, bad address, unreachable scheduler
-            _fail(f"--scheduler {scheduler}: cannot connect ({exc})")
+    client = _dask_client(scheduler)
     try:
         res = speed_sweep(designs, v, p, solver, threads, client=client)
     finally:
