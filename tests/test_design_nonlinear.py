@@ -20,7 +20,7 @@ from rollerbattery.parameters import Absorber, Parameters, absorbers_to_toml, lo
 ROOT = Path(__file__).resolve().parents[1]
 OUR_DESIGN = ROOT / "examples" / "designs" / "nonlinear_design_v0025.toml"
 ISSUE_KEYS = {"absorbers", "gamma", "gamma_uncontrolled", "gamma_paper_nonlinear", "gamma_paper_linear",
-              "generations", "wall_s"}
+              "generations", "wall_s", "at_bounds"}
 # the kill/resume and dask runs: small, but long enough to be killed mid-way
 KILL_RUN = dict(popsize=6, generations=24, seed=5)
 KILL_ARGS = ("--popsize", "6", "--generations", "24", "--seed", "5", "--no-progress")
@@ -221,7 +221,7 @@ def test_cli_multi_speed_reports_gamma_at_each_speed():
                "--generations", "1", "--popsize", "5", "--seed", "2", "--json", "--no-progress")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    assert set(d) == ISSUE_KEYS | {"speeds", "aggregate", "weights", "gamma_by_speed"}
+    assert set(d) == ISSUE_KEYS | {"speeds", "aggregate", "weights", "gamma_by_speed", "ratio_by_speed"}
     assert d["speeds"] == [0.02, 0.03] and d["aggregate"] == "max" and d["weights"] == [1.0, 2.0]
     for key, name in (("ours", "gamma"), ("uncontrolled", "gamma_uncontrolled"),
                       ("paper_nonlinear", "gamma_paper_nonlinear")):
@@ -234,7 +234,9 @@ def test_cli_multi_speed_reports_gamma_at_each_speed():
     (("--speed", "0.02", "--speeds", "0.02,0.03"), "at most one of --speed"),
     (("--speeds", "0.02,abc"), "--speeds '0.02,abc': expected comma-separated numbers"),
     (("--speeds", "0.02,0"), "--speeds 0.0: allowed range is (0, 1]"),
-    (("--aggregate", "median"), "--aggregate 'median': allowed values are mean, max"),
+    (("--aggregate", "median"), "--aggregate 'median': allowed values are mean, max, max-ratio"),
+    (("--box", "0"), "--box: box scale = 0.0: allowed range (0, inf)"),
+    (("--box", "nofile.toml"), "--box 'nofile.toml': neither a number (scale) nor a TOML file"),
     (("--speeds", "0.02,0.03", "--weights", "1"), "--weights 1: give 2 positive numbers"),
     (("--budget", "huge"), "--budget 'huge': allowed values are quick, full"),
     (("--popsize", "3"), "--popsize 3: must be >= 5"),

@@ -4,7 +4,8 @@ The problem (paper section "Optimization of the nonlinear VAs", Eq. 9): 35 param
 absorber A1..A4, B1, B2, C the linearized frequency f, the damping ratio zeta, the stiffness and
 damping nonlinearities xi_k, xi_d (Eqs. 6-7) and the stroke scale x; the masses stay those of the
 parameters (Table 2). The objective is Gamma (Eq. 9) of one vehicle transit at the design speed, or
-an aggregate (weighted mean or weighted max) of Gamma over several design speeds.
+an aggregate of Gamma over several design speeds: the weighted mean, the weighted max, or (the
+default with several speeds) the max of Gamma / Gamma_uncontrolled at each speed.
 
 Search space (:class:`SearchSpace`), derived from a linear design as in the paper (default: the
 paper's Table 3 nonsymmetric design, or ``from_linear``):
@@ -63,7 +64,11 @@ DEFAULT_LINEAR = "paper-linear-nonsym"
 """The linear design the default search box is derived from (paper Table 3, nonsymmetric load)."""
 
 PAPER_NONLINEAR = "paper-nonlinear"
-AGGREGATES: tuple[str, ...] = ("mean", "max")
+AGGREGATES: tuple[str, ...] = ("mean", "max", "max-ratio")
+"""Combinations of Gamma over several design speeds (:func:`aggregate_gamma`)."""
+
+MULTI_SPEED_AGGREGATE = "max-ratio"
+"""Default aggregate of a multi-speed design: the worst Gamma / Gamma_uncontrolled over the speeds."""
 WARM_STARTS: tuple[str, ...] = ("linear", "paper-nonlinear")
 BUDGETS: dict[str, int] = {"quick": 100, "full": 500}
 """Generations of each ``--budget`` (population 25): quick ~0.5 min, full (the paper's 500) ~2 min on 2 cores."""
@@ -79,17 +84,23 @@ DE_SAMPLE_RATE = 10.0
 # aggregation over design speeds
 
 
-def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[float] | None = None) -> np.ndarray:
+def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[float] | None = None,
+                    reference: Sequence[float] | None = None) -> np.ndarray:
     """Combine Gamma at several design speeds into one objective per design.
 
     Parameters
     ----------
     gammas : array_like, shape (N, S) or (S,)
         Gamma (Eq. 9, nondimensional) of N designs at S speeds.
-    how : {"mean", "max"}
-        ``mean``: sum_s w_s G_s / sum_s w_s; ``max``: max_s w_s G_s.
+    how : {"mean", "max", "max-ratio"}
+        ``mean``: sum_s w_s G_s / sum_s w_s; ``max``: max_s w_s G_s; ``max-ratio``:
+        max_s w_s G_s / G0_s with G0_s the uncontrolled Gamma at speed s (``reference``).
+        Gamma integrates over the transit time 2.823 / v_T, so ``max`` weights the slow speeds
+        by their longer window; ``max-ratio`` compares every speed with doing nothing there.
     weights : sequence of float, shape (S,), optional
         Positive weights per speed (default all 1).
+    reference : sequence of float, shape (S,), optional
+        Uncontrolled Gamma per speed, positive and finite; required by ``max-ratio``.
 
     Returns
     -------
@@ -105,9 +116,21 @@ def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[flo
         out = (G * w).sum(axis=-1) / w.sum()
     elif how == "max":
         out = (G * w).max(axis=-1)
+    elif how == "max-ratio":
+        if reference is None:
+            raise ValueError("aggregate 'max-ratio' needs the uncontrolled Gamma per speed (reference)")
+        g0 = np.asarray(reference, dtype=float)
+        if g0.shape != (S,) or not np.all(np.isfinite(g0)) or np.any(g0 <= 0):
+            raise ValueError(f"reference must be {S} positive finite Gammas, got {list(np.atleast_1d(g0))}")
+        out = (G * w / g0).max(axis=-1)
     else:
         raise ValueError(f"aggregate {how!r}: allowed values are {', '.join(AGGREGATES)}")
     return np.where(np.all(np.isfinite(G), axis=-1), out, np.nan)
+
+
+def default_aggregate(n_speeds: int) -> str:
+    """``mean`` for one design speed (the aggregate is then Gamma itself), ``max-ratio`` for several."""
+    return "mean" if n_speeds <= 1 else MULTI_SPEED_AGGREGATE
 
 
 # --------------------------------------------------------------------------------------------
@@ -278,6 +301,53 @@ class SearchSpace:
         return [f"{n} = {v:g} outside [{lo:g}, {hi:g}]" for n, v, (lo, hi) in zip(self.names, r, b)
                 if not lo <= v <= hi]
 
+    def at_bounds(self, absorbers: dict[str, Absorber], tol: float = 0.01) -> list[str]:
+        """Parameters of a design that sit on an edge of the box (in the DE's coordinates).
+
+        Parameters
+        ----------
+        absorbers : dict of str to Absorber
+            The design (all seven sites).
+        tol : float
+            Distance to an edge, as a fraction of the range's width in DE coordinates (log10 for
+            f, zeta, x), below which a parameter counts as on that edge.
+
+        Returns
+        -------
+        list of str
+            e.g. ``["zeta_A1 = 0.002 at the lower edge 0.002"]``; empty when the design is interior.
+        """
+        b = self.bounds()
+        z = self.from_rows(self.row(absorbers))
+        phys = self.physical_bounds()
+        out = []
+        for n, v, zz, (lo, hi), (plo, phi) in zip(self.names, self.row(absorbers), z, b, phys):
+            w = hi - lo
+            if zz - lo <= tol * w:
+                out.append(f"{n} = {v:.4g} at the lower edge {plo:.4g}")
+            elif hi - zz <= tol * w:
+                out.append(f"{n} = {v:.4g} at the upper edge {phi:.4g}")
+        return out
+
+    def scaled(self, scale: float) -> "SearchSpace":
+        """The box with its relative widths raised to ``scale``: f_factor**scale, zeta_factor**scale.
+
+        The half-widths in log10 f and log10 zeta are multiplied by ``scale``; the absolute limits
+        (``f_range``, ``zeta_range``) and the xi and x ranges stay.
+
+        Parameters
+        ----------
+        scale : float
+            Positive, finite; 1 gives the same box.
+
+        Returns
+        -------
+        SearchSpace
+        """
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"box scale = {scale!r}: allowed range (0, inf)")
+        return dataclasses.replace(self, f_factor=self.f_factor ** scale, zeta_factor=self.zeta_factor ** scale)
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-data description: settings and the physical bounds per parameter."""
         return {"f_factor": self.f_factor, "zeta_factor": self.zeta_factor, "f_range": list(self.f_range),
@@ -306,6 +376,58 @@ def search_space(from_linear=None, **options) -> SearchSpace:
     return SearchSpace(_absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear), **options)
 
 
+BOX_KEYS: tuple[str, ...] = ("f_factor", "zeta_factor", "f_range", "zeta_range", "xi_range", "x_range")
+"""Keys of a box file (:func:`read_box`): the :class:`SearchSpace` fields other than the linear design."""
+
+
+def read_box(path) -> dict[str, Any]:
+    """Box settings from a TOML file: any of :data:`BOX_KEYS` at top level (or in a ``[box]`` table).
+
+    Factors are numbers > 1, ranges ``[low, high]``; for example::
+
+        f_factor = 2.0
+        zeta_factor = 20.0
+        zeta_range = [2e-4, 0.2]
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`search_space` (validated there).
+
+    Raises
+    ------
+    ValueError
+        Unreadable TOML, an unknown key or a value of the wrong shape; the message names the key.
+    """
+    import tomllib
+
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"box file {path}: {exc}") from None
+    data = data.get("box", data)
+    bad = [k for k in data if k not in BOX_KEYS]
+    if bad:
+        raise ValueError(f"box file {path}: unknown keys {', '.join(bad)}; allowed: {', '.join(BOX_KEYS)}")
+    out: dict[str, Any] = {}
+    for k, v in data.items():
+        if k.endswith("_factor"):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ValueError(f"box file {path}: {k} = {v!r}: expected a number > 1")
+            out[k] = float(v)
+        else:
+            if (not isinstance(v, list) or len(v) != 2
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+                raise ValueError(f"box file {path}: {k} = {v!r}: expected [low, high]")
+            out[k] = (float(v[0]), float(v[1]))
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # the batched objective (picklable: process pools and dask workers build their batches lazily)
 
@@ -328,8 +450,9 @@ class NonlinearObjective:
         Maps DE coordinates to design rows.
     speeds : sequence of float
         Design speeds v_T (nondimensional, > 0).
-    aggregate : {"mean", "max"}
-        How Gamma at several speeds is combined (:func:`aggregate_gamma`).
+    aggregate : {"mean", "max", "max-ratio"}
+        How Gamma at several speeds is combined (:func:`aggregate_gamma`). ``max-ratio`` divides
+        by the uncontrolled Gamma at each speed, computed once here with the same solver.
     weights : sequence of float, optional
         Positive weight per speed.
     solver : Solver, optional
@@ -355,10 +478,24 @@ class NonlinearObjective:
             raise ValueError(f"aggregate {aggregate!r}: allowed values are {', '.join(AGGREGATES)}")
         self.aggregate = aggregate
         self.weights = None if weights is None else tuple(float(w) for w in weights)
-        aggregate_gamma(np.ones(len(self.speeds)), aggregate, self.weights)  # validates the weights
         solver = solver or Solver(sample_rate=DE_SAMPLE_RATE)
         self.solver_fields = dataclasses.asdict(solver)
         self.threads = threads
+        self.reference = self._uncontrolled(params, solver) if aggregate == "max-ratio" else None
+        aggregate_gamma(np.ones(len(self.speeds)), aggregate, self.weights, self.reference)  # validates the weights
+
+    def _uncontrolled(self, params: Parameters, solver) -> tuple[float, ...]:
+        """Gamma without absorbers at every design speed, with the DE's solver (max-ratio's denominators)."""
+        from ..transit.simulate import simulate_transit
+
+        out = []
+        for v in self.speeds:
+            r = simulate_transit(params, v, solver, absorbers="none")
+            if not r.ok:
+                raise ValueError(f"the uncontrolled transit at v_T = {v:g} failed ({r.message}); "
+                                 "aggregate 'max-ratio' needs it")
+            out.append(float(r.gamma))
+        return tuple(out)
 
     def __getstate__(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -420,7 +557,7 @@ class NonlinearObjective:
         reasons : list of (str or None)
         """
         G, reasons = self.gammas(self.space.to_rows(np.atleast_2d(Z)))
-        val = aggregate_gamma(G, self.aggregate, self.weights)
+        val = aggregate_gamma(G, self.aggregate, self.weights, self.reference)
         for i in np.flatnonzero(~np.isfinite(val)):
             if reasons[i] is None:
                 reasons[i] = "Gamma not finite"
@@ -460,7 +597,7 @@ class NonlinearDesign:
     speeds : tuple of float
         Design speeds.
     aggregate : str
-        ``mean`` or ``max`` (irrelevant for one speed).
+        ``mean``, ``max`` or ``max-ratio`` (irrelevant for one speed).
     weights : tuple of float or None
         Weights per speed.
     gamma_by_speed : dict of str to tuple of float
@@ -492,7 +629,12 @@ class NonlinearDesign:
     params_json: str = field(default="", repr=False)
 
     def _agg(self, key: str) -> float:
-        return float(aggregate_gamma(np.asarray(self.gamma_by_speed[key]), self.aggregate, self.weights))
+        ref = self.gamma_by_speed["uncontrolled"] if self.aggregate == "max-ratio" else None
+        return float(aggregate_gamma(np.asarray(self.gamma_by_speed[key]), self.aggregate, self.weights, ref))
+
+    def ratio_by_speed(self, key: str = "ours") -> tuple[float, ...]:
+        """Gamma / Gamma_uncontrolled of a design at each design speed (default solver)."""
+        return tuple(float(g / g0) for g, g0 in zip(self.gamma_by_speed[key], self.gamma_by_speed["uncontrolled"]))
 
     @property
     def gamma(self) -> float:
@@ -533,10 +675,14 @@ class NonlinearDesign:
 
         Keys: ``absorbers`` {NAME: {f, zeta, xi_k, xi_d, x}}, ``gamma``, ``gamma_uncontrolled``,
         ``gamma_paper_nonlinear``, ``gamma_paper_linear``, ``gamma_linear_ours`` (only when a linear
-        design was given), ``generations``, ``wall_s`` (DE wall time summed over resumptions, s).
+        design was given), ``generations``, ``wall_s`` (DE wall time summed over resumptions, s),
+        ``at_bounds`` (the parameters of our design on an edge of the search box,
+        :meth:`SearchSpace.at_bounds`).
         With several design speeds also ``speeds``, ``aggregate``, ``weights`` and
-        ``gamma_by_speed`` ({design: [Gamma at each speed]}); the ``gamma*`` values are then the
-        aggregates. Non-finite numbers become ``None``.
+        ``gamma_by_speed`` ({design: [Gamma at each speed]}), ``ratio_by_speed`` ({design:
+        [Gamma / Gamma_uncontrolled at each speed]}); the ``gamma*`` values are then the
+        aggregates (for ``max-ratio`` a ratio, 1 for the uncontrolled battery). Non-finite numbers
+        become ``None``.
         """
         d: dict[str, Any] = {
             "absorbers": {n: {f: float(getattr(a, f)) for f in DESIGN_FIELDS} for n, a in self.absorbers.items()},
@@ -547,11 +693,13 @@ class NonlinearDesign:
             d["gamma_linear_ours"] = _num(self.gamma_linear_ours)
         d["generations"] = int(self.evolution.generations)
         d["wall_s"] = float(self.evolution.wall_s)
+        d["at_bounds"] = self.space.at_bounds(self.absorbers)
         if len(self.speeds) > 1:
             d["speeds"] = list(self.speeds)
             d["aggregate"] = self.aggregate
             d["weights"] = None if self.weights is None else list(self.weights)
             d["gamma_by_speed"] = {k: [_num(g) for g in v] for k, v in self.gamma_by_speed.items()}
+            d["ratio_by_speed"] = {k: [_num(r) for r in self.ratio_by_speed(k)] for k in self.gamma_by_speed}
         return d
 
     def details(self) -> dict[str, Any]:
@@ -673,7 +821,7 @@ def gammas_default_solver(params: Parameters, designs: dict[str, dict[str, Absor
 
 
 def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] | float = DEFAULT_SPEED, *,
-                     aggregate: str = "mean", weights: Sequence[float] | None = None, from_linear=None,
+                     aggregate: str | None = None, weights: Sequence[float] | None = None, from_linear=None,
                      space: SearchSpace | None = None, warm_start: Sequence[str] = (),
                      popsize: int = 25, mutation: float = 0.9, recombination: float = 0.9, generations: int = 500,
                      seed: int = 1, workers=None, threads: int | None = None,
@@ -688,8 +836,9 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
         linear design's (Table 2).
     speeds : float or sequence of float
         Design speed(s) v_T (nondimensional, in (0, 1]); default 0.025.
-    aggregate : {"mean", "max"}
-        Combination of Gamma over several speeds (:func:`aggregate_gamma`).
+    aggregate : {"mean", "max", "max-ratio"}, optional
+        Combination of Gamma over several speeds (:func:`aggregate_gamma`); default
+        :func:`default_aggregate` (``max-ratio`` for several speeds).
     weights : sequence of float, optional
         Positive weight per speed.
     from_linear : str, Path or dict, optional
@@ -731,6 +880,7 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
 
     params = Parameters() if params is None else params
     speeds = (float(speeds),) if np.isscalar(speeds) else tuple(float(v) for v in speeds)
+    aggregate = default_aggregate(len(speeds)) if aggregate is None else aggregate
     try:
         linear_tab = _absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear)
         space = space or SearchSpace(linear_tab)
@@ -785,8 +935,8 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
 
 
 __all__ = ["DESIGN_FIELDS", "LOG_FIELDS", "DEFAULT_SPEED", "DEFAULT_LINEAR", "AGGREGATES", "WARM_STARTS", "BUDGETS",
-           "DE_DEFAULTS", "DE_SAMPLE_RATE", "aggregate_gamma", "SearchSpace", "search_space", "NonlinearObjective",
-           "NonlinearDesign", "DesignInputError", "gammas_default_solver", "design_nonlinear"]
+           "DE_DEFAULTS", "DE_SAMPLE_RATE", "MULTI_SPEED_AGGREGATE", "aggregate_gamma", "default_aggregate", "SearchSpace", "search_space", "NonlinearObjective",
+           "NonlinearDesign", "DesignInputError", "gammas_default_solver", "design_nonlinear", "BOX_KEYS", "read_box"]
 
 
 def print_nonlinear_design(design: NonlinearDesign, file=None) -> None:
@@ -819,16 +969,20 @@ def print_nonlinear_design(design: NonlinearDesign, file=None) -> None:
             ("paper Table 3 nonsym (linear)", design.gamma_paper_linear)]
     if design.linear_given:
         rows.append(("our linear design (--from-linear)", design.gamma_linear_ours))
-    t = Table(title=f"Gamma (Eq. 9){agg}, default solver")
-    for c in ("design", "Gamma", "ratio to uncontrolled") + tuple(f"v_T = {v:g}" for v in design.speeds
-                                                                  if len(design.speeds) > 1):
+    multi = len(design.speeds) > 1
+    head = "objective" if multi and design.aggregate == "max-ratio" else "Gamma"
+    t = Table(title=f"{head} (Eq. 9){agg}, default solver" + ("; per speed: Gamma (Gamma / uncontrolled)" if multi else ""))
+    for c in ("design", head, "ratio to uncontrolled") + tuple(f"v_T = {v:g}" for v in design.speeds if multi):
         t.add_column(c, justify="right")
     keys = ["ours", "uncontrolled", "paper_nonlinear", "paper_linear", "linear_ours"]
     for (label, g), key in zip(rows, keys):
-        extra = [f"{x:.5g}" for x in design.gamma_by_speed[key]] if len(design.speeds) > 1 else []
+        extra = ([f"{x:.5g} ({r:.3f})" for x, r in zip(design.gamma_by_speed[key], design.ratio_by_speed(key))]
+                 if multi else [])
         t.add_row(label, f"{g:.5g}", f"{g / design.gamma_uncontrolled:.4f}", *extra)
     con.print(t)
     ev = design.evolution
+    edges = design.space.at_bounds(design.absorbers)
+    con.print("on the edges of the search box: " + ("; ".join(edges) if edges else "none"))
     con.print(f"{ev.generations} generations x {len(ev.population)} members, {ev.nfev} transits "
               f"({ev.n_failures} failed, penalized), DE wall time {ev.wall_s:.1f} s; warm start: "
               f"{', '.join(design.warm_start) or 'none (cold start)'}; DE objective {design.gamma_objective:.6g} "

@@ -226,7 +226,7 @@ def mistuning_cmd(
     stiffness_spread: Annotated[Optional[float], typer.Option("--stiffness-spread", help="override for k")] = None,
     damping_spread: Annotated[Optional[float], typer.Option("--damping-spread", help="override for d")] = None,
     mass_spread: Annotated[Optional[float], typer.Option("--mass-spread", help="override for m")] = None,
-    distribution: Annotated[str, typer.Option("--distribution", help="uniform | normal (truncated at 3 sd)")
+    distribution: Annotated[str, typer.Option("--distribution", help="uniform | normal (draws clipped at 3 sd)")
                             ] = "uniform",
     seed: Annotated[int, typer.Option("--seed", help="random seed (>= 0; same seed, same samples and result)")] = 0,
     speed: Annotated[Optional[float], typer.Option("--speed", help="vehicle speed v_T, (0, 1] (default 0.025)")
@@ -278,19 +278,22 @@ def mistuning_cmd(
         a = res.dataset.attrs
         tab = Table(title=f"Mistuning of {a['design']}: {samples} samples, {a['distribution']} {a['spread_text']}, "
                           f"seed {seed}, v_T = {a['speed']:g}")
-        cols = ["quantity", "nominal", "mean", "std", "min", "p5", "median", "p95", "max", "uncontrolled",
+        cols = ["quantity", "failed", "nominal", "mean", "std", "min", "p5", "median", "p95", "max", "uncontrolled",
                 "P(worse than unc.)", "benefit kept (median/worst)"]
         for c in cols:
             tab.add_column(c, justify="left" if c == "quantity" else "right")
         for q, s in d["table"].items():
             kept = (f"{_fmt(s.get('benefit_kept_median'))}/{_fmt(s.get('benefit_kept_worst'))}"
                     if "benefit_kept_median" in s else "-")
-            tab.add_row(q, *[_fmt(s[k]) for k in ("nominal", "mean", "std", "min", "p5", "median", "p95", "max",
-                                                  "uncontrolled")],
+            tab.add_row(q, f"{s['n_failed']}/{s['n']}",
+                        *[_fmt(s[k]) if s[k] is not None or k in ("uncontrolled", "mean", "std") else "failed"
+                          for k in ("nominal", "mean", "std", "min", "p5", "median", "p95", "max", "uncontrolled")],
                         _fmt(s.get("fraction_worse_than_uncontrolled")), kept)
         Console(width=200).print(tab)
         nf = int((res.dataset["status"].values != 0).sum())
-        typer.echo(f"wall {a['wall_s']:.1f} s" + (f"; {nf} failed samples (excluded from the statistics)" if nf else ""))
+        typer.echo(f"wall {a['wall_s']:.1f} s; {nf} of {samples} samples failed" +
+                   (" (ranked worst: counted as worse than uncontrolled, p95/max 'failed' where they fall on one; "
+                    "mean and std over the successful samples)" if nf else ""))
         if out is not None:
             typer.echo(f"wrote {out}")
     if int(res.dataset.attrs["nominal_status"]) != 0 or (res.dataset["status"].values != 0).any():

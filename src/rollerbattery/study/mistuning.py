@@ -2,7 +2,7 @@
 
 Each of the N samples multiplies the stiffness k, the damping coefficient d and the mass m of every
 absorber of the design by independent factors 1 + e, e drawn from ``uniform(-s, s)`` (default s = 0.1,
-i.e. +/-10 %) or from a normal law of standard deviation s truncated at +/-3 s; s may differ per
+i.e. +/-10 %) or from a normal law of standard deviation s with the draws clipped at +/-3 s; s may differ per
 quantity. xi_k, xi_d and x are kept (the shape of the force laws). The perturbed absorber is expressed
 consistently in the model's tuning variables: f = sqrt(k/m) / (2 pi), zeta = d / (4 pi f m), with its
 own mass.
@@ -117,7 +117,7 @@ def draw_factors(n_samples: int, n_sites: int, spread: "float | dict[str, float]
     seed : int
         Seed of :func:`numpy.random.default_rng`.
     distribution : {"uniform", "normal"}
-        Law of e (normal: truncated at +/-3 spread).
+        Law of e (normal: draws clipped at +/-3 spread).
 
     Returns
     -------
@@ -167,43 +167,74 @@ class MistuningResult:
         self.dataset = dataset
 
     @staticmethod
-    def _stats(x: np.ndarray, nominal: float, unc: float | None) -> dict[str, Any]:
-        x = x[np.isfinite(x)]
-        q = np.percentile(x, [0, 5, 50, 95, 100]) if x.size else [np.nan] * 5
-        d = {"nominal": float(nominal), "mean": float(x.mean()) if x.size else None,
-             "std": float(x.std(ddof=1)) if x.size > 1 else None, "min": float(q[0]), "p5": float(q[1]),
-             "median": float(q[2]), "p95": float(q[3]), "max": float(q[4]),
+    def _stats(x: np.ndarray, failed: np.ndarray, nominal: float, unc: float | None) -> dict[str, Any]:
+        """Statistics of one quantity over all samples, a failed sample ranking as the worst.
+
+        Parameters
+        ----------
+        x : ndarray, shape (N,)
+            The quantity of every sample (ignored where ``failed``).
+        failed : ndarray of bool, shape (N,)
+            Samples whose transit failed (diverged, invalid parameters, step-size collapse).
+        nominal, unc : float
+            The nominal design's and the uncontrolled battery's value.
+        """
+        x = np.asarray(x, dtype=float)
+        failed = np.asarray(failed, dtype=bool) | ~np.isfinite(x)
+        ok = x[~failed]
+        n, n_failed = x.size, int(failed.sum())
+        # a failed sample is the worst case: +inf in the order statistics, so p95 and max are
+        # reported as failed (None) once they fall on one; mean and std are over the successful ones
+        ranked = np.concatenate([np.sort(ok), np.full(n_failed, np.inf)])
+        q = np.percentile(ranked, [0, 5, 50, 95, 100], method="inverted_cdf") if n else [np.inf] * 5
+        fin = [float(v) if math.isfinite(v) else None for v in q]
+        d = {"n": int(n), "n_failed": n_failed, "nominal": float(nominal),
+             "mean": float(ok.mean()) if ok.size else None,
+             "std": float(ok.std(ddof=1)) if ok.size > 1 else None, "min": fin[0], "p5": fin[1],
+             "median": fin[2], "p95": fin[3], "max": fin[4],
+             "max_successful": float(ok.max()) if ok.size else None,
              "uncontrolled": None if unc is None or not math.isfinite(unc) else float(unc)}
-        if d["uncontrolled"] is not None and x.size:
-            d["fraction_worse_than_uncontrolled"] = float((x > unc).mean())
+        if d["uncontrolled"] is not None and n:
+            d["fraction_worse_than_uncontrolled"] = float(((ok > unc).sum() + n_failed) / n)
             gap = unc - nominal
-            # share of the nominal benefit kept by the median / worst (max) sample
-            d["benefit_kept_median"] = float((unc - q[2]) / gap) if gap != 0 else None
-            d["benefit_kept_worst"] = float((unc - q[4]) / gap) if gap != 0 else None
+            # share of the nominal benefit kept by the median / worst (max) sample; a failed worst keeps none
+            d["benefit_kept_median"] = (float((unc - q[2]) / gap) if gap != 0 and math.isfinite(q[2]) else None)
+            d["benefit_kept_worst"] = (float((unc - q[4]) / gap) if gap != 0 and math.isfinite(q[4]) else None)
         return d
 
     def table(self) -> dict[str, dict[str, Any]]:
-        """Statistics of Gamma, of the peak and of Max(|a|) at each point over the successful samples.
+        """Statistics of Gamma, of the peak and of Max(|a|) at each point over all samples.
+
+        A failed sample (non-zero status) is counted in ``n_failed``, ranks above every successful
+        one (so ``p95`` and ``max`` are ``None`` once they fall on a failure) and counts as worse
+        than the uncontrolled battery; ``mean``, ``std`` and ``max_successful`` are over the
+        successful samples.
 
         Returns
         -------
         dict
-            ``{"Gamma": {...}, "peak": {...}, "Max P1": {...}, ...}``, each with ``nominal``, ``mean``,
-            ``std``, ``min``, ``p5``, ``median``, ``p95``, ``max``, ``uncontrolled`` and, for a reference,
+            ``{"Gamma": {...}, "peak": {...}, "Max P1": {...}, ...}``, each with ``n``, ``n_failed``,
+            ``nominal``, ``mean``, ``std``, ``min``, ``p5``, ``median``, ``p95``, ``max``,
+            ``max_successful``, ``uncontrolled`` and, for a reference,
             ``fraction_worse_than_uncontrolled``, ``benefit_kept_median``, ``benefit_kept_worst`` (share of
             the nominal design's reduction below the uncontrolled value kept by the median and by the worst
             sample).
         """
         ds = self.dataset
-        ok = ds["status"].values == 0
+        failed = ds["status"].values != 0
         a = ds.attrs
-        out = {"Gamma": self._stats(ds["Gamma"].values[ok], a["nominal_gamma"], a.get("uncontrolled_gamma")),
-               "peak": self._stats(ds["peak"].values[ok], a["nominal_peak"], a.get("uncontrolled_peak"))}
+        out = {"Gamma": self._stats(ds["Gamma"].values, failed, a["nominal_gamma"], a.get("uncontrolled_gamma")),
+               "peak": self._stats(ds["peak"].values, failed, a["nominal_peak"], a.get("uncontrolled_peak"))}
         unc = ds["uncontrolled_Max"].values if "uncontrolled_Max" in ds else [None] * len(POINTS)
         for k, p in enumerate(ds["point"].values):
-            out[f"Max {p}"] = self._stats(ds["Max"].values[ok, k], ds["nominal_Max"].values[k],
+            out[f"Max {p}"] = self._stats(ds["Max"].values[:, k], failed, ds["nominal_Max"].values[k],
                                           None if unc[k] is None else float(unc[k]))
         return out
+
+    @property
+    def n_failed(self) -> int:
+        """Number of samples whose transit failed."""
+        return int((self.dataset["status"].values != 0).sum())
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form with the statistics and every sample, JSON-ready.
@@ -211,7 +242,8 @@ class MistuningResult:
         Returns
         -------
         dict
-            ``design``, ``speed``, ``seed``, ``samples``, ``spread``, ``distribution``, ``table``
+            ``design``, ``speed``, ``seed``, ``samples``, ``n_failed``, ``failures`` (sample index and
+            message of each failed sample), ``spread``, ``distribution``, ``table``
             (:meth:`table`), ``sample_factors`` (N x sites x 3), ``sample_gamma``, ``sample_peak``,
             ``sample_status``, ``sites``, ``quantities``, ``wall_s``.
         """
@@ -222,7 +254,10 @@ class MistuningResult:
             return [None if not math.isfinite(float(v)) else float(v) for v in x]
 
         return {"design": a["design"], "spec": a["spec"], "speed": float(a["speed"]), "seed": int(a["seed"]),
-                "samples": int(ds.sizes["sample"]), "spread": json.loads(a["spread"]),
+                "samples": int(ds.sizes["sample"]), "n_failed": self.n_failed,
+                "failures": [{"sample": int(i), "message": str(ds["message"].values[i])}
+                             for i in np.flatnonzero(ds["status"].values != 0)],
+                "spread": json.loads(a["spread"]),
                 "distribution": a["distribution"], "points": a["peak_points"].split(","),
                 "table": self.table(), "sites": [str(s) for s in ds["site"].values],
                 "quantities": list(QUANTITIES), "sample_factors": ds["factor"].values.tolist(),
