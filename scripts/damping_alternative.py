@@ -75,6 +75,7 @@ def cross() -> dict:
     x = {"ours": np.array([[ours[n].f, ours[n].zeta] for n in ours]).ravel(),
          "alt": np.array([[a["f"], a["zeta"]] for a in alt["nonsym"]["absorbers"].values()]).ravel()}
     out = {"alt_designs": {k: v["objective"] for k, v in alt.items()},
+           "alt_absorbers": {k: v["absorbers"] for k, v in alt.items()},
            "in_model": {k: float(battery_problem("nonsym").evaluate(v)) for k, v in x.items()}}
     S.System._structural_damping = damping_with_absorbers
     prob = battery_problem("nonsym")

@@ -18,6 +18,7 @@ from rollerbattery.parameters import ABSORBER_NAMES, Parameters, load_absorbers
 
 ROOT = Path(__file__).resolve().parents[1]
 JSON_KEYS = {"absorbers", "objective", "objective_uncontrolled", "objective_paper", "generations", "wall_s"}
+BATTERY_JSON_KEYS = JSON_KEYS | {"band", "n_freqs", "bounds"}  # the battery also records its grid and DE bounds
 # the CI budget: 25 members x 60 generations (the paper's 350 take ~21 s per load); with seed 1 our
 # design beats Table 3 from generation 35 (skew) and 29 (nonsym) on (measured), so 60 leaves a margin
 BUDGET = dict(popsize=25, generations=60, seed=1)
@@ -87,7 +88,10 @@ def test_cli_json_keys_out_file_and_tables(tmp_path, reference_run):
     out = tmp_path / "design.toml"
     p = cli("design-linear", *RUN, "--out", str(out), "--json")
     d = json.loads(p.stdout)
-    assert set(d) == JSON_KEYS
+    assert set(d) == BATTERY_JSON_KEYS
+    assert d["band"] == [0.02, 0.40] and d["n_freqs"] == 1001
+    assert d["bounds"] == {a: {"f": list(f), "zeta": list(z)} for a, (f, z) in
+                           zip(ABSORBER_NAMES, zip(battery_bounds()[0::2], battery_bounds()[1::2]))}
     assert set(d["absorbers"]) == set(ABSORBER_NAMES)
     assert all(set(a) == {"f", "zeta"} and 0 < a["zeta"] < 0.1 for a in d["absorbers"].values())  # a fraction
     assert d["generations"] == GENS and d["wall_s"] > 0
@@ -134,6 +138,14 @@ def test_cli_text_output_and_structure(tmp_path):
     (("--load", "skew", "--resume", "missing.npz"), "--resume missing.npz: no such checkpoint file"),
     (("--structure", "missing.toml"), "--structure missing.toml: no such file"),
     (("--load", "skew", "--generations", "abc"), "--generations"),
+    (("--load", "skew", "--band", "0.5,0.1"), "--band 0.5,0.1: need 0 < F0 < F1"),
+    (("--load", "skew", "--band", "0,0.3"), "--band 0,0.3: need 0 < F0 < F1"),
+    (("--load", "skew", "--band", "0.1"), "--band 0.1: expected F0,F1"),
+    (("--load", "skew", "--bounds", "missing.toml"), "--bounds missing.toml: no such file"),
+    (("--structure", str(ROOT / "examples" / "tmd_one_dof.toml"), "--band", "0.1,0.2"),
+     "--band applies to the battery (--load)"),
+    (("--structure", str(ROOT / "examples" / "tmd_one_dof.toml"), "--bounds", "b.toml"),
+     "--bounds applies to the battery (--load)"),
 ])
 def test_cli_refuses_bad_input(args, needle):
     p = cli("design-linear", *args, check=False)
@@ -214,7 +226,128 @@ def test_frc_command(tmp_path):
     (("--load", "skew", "--absorbers", "paper-bogus"), "paper-linear-skew"),
     (("--load", "skew", "--n-freqs", "1"), "--n-freqs 1: allowed range 3..200000"),
     ((), "--load"),
+    (("--load", "skew", "--band", "0.5,0.1"), "--band 0.5,0.1: need 0 < F0 < F1"),
+    (("--load", "skew", "--band", "-0.1,0.3"), "--band -0.1,0.3: need 0 < F0 < F1"),
+    (("--load", "skew", "--band", "x"), "--band x: expected F0,F1"),
 ])
 def test_frc_refuses_bad_input(args, needle):
     p = cli("frc", *args, check=False)
     assert p.returncode == 2 and needle in p.stderr and "Traceback" not in p.stderr + p.stdout, p.stderr
+
+
+# -- band and bounds of the battery design ------------------------------------------------------------
+def test_explicit_default_band_and_bounds_equal_the_defaults(problems):
+    from rollerbattery.design.linear import default_bounds
+
+    kw = dict(popsize=8, generations=6, seed=2)
+    a = design_battery("skew", **kw)  # the default route, built here
+    b = design_battery("skew", band=(0.02, 0.40), n_freqs=1001, bounds=default_bounds(), **kw)
+    c = design_battery("skew", problem=problems["skew"], band=(0.02, 0.40), **kw)
+    for d in (b, c):  # bit-identical
+        assert d.to_json_dict()["absorbers"] == a.to_json_dict()["absorbers"]
+        assert (d.objective, d.objective_paper, d.objective_uncontrolled) == \
+            (a.objective, a.objective_paper, a.objective_uncontrolled)
+    assert a.band == (0.02, 0.40, 1001) and a.bounds == default_bounds()
+    assert battery_bounds(bounds=default_bounds()) == battery_bounds()
+
+
+def test_non_default_band_is_used_by_the_design_and_its_references(problems):
+    kw = dict(popsize=6, generations=3, seed=1)
+    d = design_battery("nonsym", band=(0.05, 0.30), n_freqs=401, **kw)
+    assert d.band == (0.05, 0.30, 401)
+    ctrl, unc = battery_frcs(Parameters(), "paper-linear-nonsym", "nonsym", band=(0.05, 0.30), n_freqs=401)
+    assert d.objective_paper == pytest.approx(frc_objective(ctrl), rel=1e-9)
+    assert d.objective_uncontrolled == pytest.approx(frc_objective(unc), rel=1e-9)
+    assert d.objective_uncontrolled < problems["nonsym"].uncontrolled_objective()
+    # a prebuilt problem must have the band's grid
+    with pytest.raises(DesignInputError, match=r"band = \(0.05, 0.3\), n_freqs = 1001: the given problem's grid is "
+                                               r"\[0.02, 0.4\]"):
+        design_battery("nonsym", problem=problems["nonsym"], band=(0.05, 0.30), **kw)
+    with pytest.raises(DesignInputError, match=r"band = \(0.5, 0.1\): need 0 < F0 < F1"):
+        design_battery("nonsym", band=(0.5, 0.1), **kw)
+    with pytest.raises(DesignInputError, match=r"n_freqs = 1: need an integer"):
+        battery_problem("nonsym", n_freqs=1)
+
+
+def test_bounds_replace_the_defaults_per_absorber(problems):
+    from rollerbattery.design.linear import default_bounds
+
+    d = design_battery("skew", problem=problems["skew"], popsize=6, generations=3, seed=1,
+                       bounds={"C": {"f": (0.20, 0.22)}, "A1": {"zeta": [0.01, 0.02]}})
+    assert 0.20 <= d.absorbers["C"]["f"] <= 0.22 and 0.01 <= d.absorbers["A1"]["zeta"] <= 0.02
+    expected = default_bounds()
+    expected["C"]["f"], expected["A1"]["zeta"] = (0.20, 0.22), (0.01, 0.02)
+    assert d.bounds == expected
+    assert d.to_json_dict()["bounds"]["C"] == {"f": [0.20, 0.22], "zeta": [0.003, 0.07]}
+
+
+@pytest.mark.parametrize("bounds, needle", [
+    ({"A1": {"f": (0.3, 0.1)}}, "bounds['A1']['f'] = [0.3, 0.1]: need 0 < low < high < 100"),
+    ({"A1": {"f": (0.0, 0.1)}}, "bounds['A1']['f'] = [0, 0.1]: need 0 < low < high < 100"),
+    ({"B2": {"zeta": (-0.01, 0.1)}}, "bounds['B2']['zeta'] = [-0.01, 0.1]: need 0 <= low < high < 10"),
+    ({"C": {"zeta": (0.1, 12.0)}}, "bounds['C']['zeta'] = [0.1, 12]: need 0 <= low < high < 10"),
+    ({"C": {"f": 0.3}}, "bounds['C']['f'] = 0.3: need [low, high]"),
+    ({"C": {"f": (0.1, float("nan"))}}, "bounds['C']['f'] = [0.1, nan]: need 0 < low < high < 100"),
+    ({"D1": {"f": (0.1, 0.2)}}, "bounds['D1']: unknown absorber; allowed: A1, A2, A3, A4, B1, B2, C"),
+    ({"A1": {"fmax": (0.1, 0.2)}}, "bounds['A1']['fmax']: unknown key; allowed: f, zeta"),
+    ({"A1": (0.1, 0.2)}, "bounds['A1'] = (0.1, 0.2): need a table with keys f and/or zeta"),
+])
+def test_bad_bounds_are_refused_naming_the_entry(problems, bounds, needle):
+    with pytest.raises(DesignInputError) as exc:
+        design_battery("skew", problem=problems["skew"], popsize=6, generations=1, bounds=bounds)
+    assert needle in str(exc.value)
+
+
+def test_bounds_file(tmp_path):
+    from rollerbattery.design.linear import default_bounds, read_bounds
+
+    f = tmp_path / "b.toml"
+    f.write_text("[A1]\nf = [0.06, 0.18]\n[C]\nzeta = [0.01, 0.08]\n")
+    expected = default_bounds()
+    expected["A1"]["f"], expected["C"]["zeta"] = (0.06, 0.18), (0.01, 0.08)
+    assert read_bounds(f) == expected
+    assert battery_bounds(bounds=f) == battery_bounds(bounds=expected)
+    f.write_text("[A1]\nf = [0.2, 0.1]\n")
+    with pytest.raises(DesignInputError, match=r"b.toml: \[A1\] f = \[0.2, 0.1\]: need 0 < low < high < 100"):
+        read_bounds(f)
+    f.write_text("[A1\n")
+    with pytest.raises(DesignInputError, match="b.toml is not valid TOML"):
+        read_bounds(f)
+
+
+def test_cli_help_shows_band_and_bounds():
+    text = cli("design-linear", "--help").stdout
+    assert "--band" in text and "--bounds" in text and "F0,F1" in text and "0.02,0.40" in text
+    text = cli("frc", "--help").stdout
+    assert "--band" in text and "F0,F1" in text and "0.02,0.40" in text
+
+
+def test_cli_band_and_bounds_file(tmp_path):
+    b = tmp_path / "bounds.toml"
+    b.write_text("[C]\nf = [0.20, 0.22]\n")
+    out = tmp_path / "d.toml"
+    d = json.loads(cli("design-linear", "--load", "skew", "--generations", "3", "--popsize", "6", "--band", "0.05,0.30",
+                       "--bounds", str(b), "--out", str(out), "--json").stdout)
+    assert set(d) == BATTERY_JSON_KEYS and d["band"] == [0.05, 0.30] and d["n_freqs"] == 1001
+    assert d["bounds"]["C"]["f"] == [0.20, 0.22] and 0.20 <= d["absorbers"]["C"]["f"] <= 0.22
+    # what `frc` prints on the same band is the design's objective (one band for the DE and its references)
+    f = json.loads(cli("frc", "--load", "skew", "--absorbers", str(out), "--band", "0.05,0.30", "--json").stdout)
+    assert f["band"] == [0.05, 0.30] and f["n_freqs"] == 1001
+    assert f["objective"]["area"] == pytest.approx(d["objective"], rel=1e-9)
+    assert f["objective_uncontrolled"]["area"] == pytest.approx(d["objective_uncontrolled"], rel=1e-9)
+    b.write_text("[C]\nf = [0.22, 0.20]\n")
+    p = cli("design-linear", "--load", "skew", "--bounds", str(b), check=False)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert f"--bounds {b}: [C] f = [0.22, 0.2]: need 0 < low < high < 100" in p.stderr, p.stderr
+
+
+def test_cli_frc_default_band_is_unchanged():
+    ctrl, unc = battery_frcs(Parameters(), "paper-linear-nonsym", "nonsym")  # computed in this session
+    d = json.loads(cli("frc", "--load", "nonsym", "--json").stdout)
+    e = json.loads(cli("frc", "--load", "nonsym", "--band", "0.02,0.40", "--json").stdout)
+    assert d["band"] == e["band"] == [0.02, 0.40]
+    for k in ("area", "peak", "h2"):
+        assert d["objective"][k] == e["objective"][k] == frc_objective(ctrl, k)
+        assert d["objective_uncontrolled"][k] == e["objective_uncontrolled"][k] == frc_objective(unc, k)
+    g = json.loads(cli("frc", "--load", "nonsym", "--band", "0.1,0.2", "--n-freqs", "101", "--json").stdout)
+    assert g["band"] == [0.1, 0.2] and g["n_freqs"] == 101 and g["objective"]["area"] < d["objective"]["area"]

@@ -139,9 +139,6 @@ def test_result_json_toml_and_history(small_run, tmp_path):
     assert set(doc["absorbers"]) == {"A1", "A2", "A3", "A4", "B1", "B2", "C"}
     assert all(set(a) == {"f", "zeta", "xi_k", "xi_d", "x"} for a in doc["absorbers"].values())
     assert doc["gamma_linear_ours"] == pytest.approx(d.gamma_by_speed["linear_ours"][0])
-    assert doc["gamma_uncontrolled"] == pytest.approx(0.6105, abs=5e-4)
-    assert doc["gamma_paper_nonlinear"] == pytest.approx(0.4146, abs=5e-4)
-    assert doc["gamma_paper_linear"] == pytest.approx(0.5038, abs=5e-4)
     # our design inside its box; the TOML file reads back as the same absorbers, masses of Table 2
     assert d.space.violations(d.absorbers) == []
     back = load_absorbers(d.write_toml(tmp_path / "ours.toml"))
@@ -150,6 +147,25 @@ def test_result_json_toml_and_history(small_run, tmp_path):
     assert read_checkpoint(lin.with_name("ck.npz"))["meta"]["generation"] == 6
     fig = d.plot(path=tmp_path / "fig15.png")
     assert fig is not None and (tmp_path / "fig15.png").stat().st_size > 0
+
+
+def test_reference_gammas_regression_snapshot(small_run):
+    """Regression snapshot, not a check against the paper (which prints no Gamma): the reference Gammas
+    at v_T = 0.025 as this code computed them at commit 35aaa38 (uncontrolled 0.610576, Table 6 0.414561,
+    Table 3 nonsymmetric 0.503752).
+
+    Any change of the model, the grip law or the integrator that moves one of them by more than 5e-4
+    relative fails here. The step control alone moves them by less: the solver's rtol changed by 1e-9
+    to 1e-2 relative (another step sequence, same accuracy) moved them by at most 1.8e-4 (Table 6).
+    When such a change is intended, the values are re-measured and the commit above updated. What the
+    paper does state, the ordering, is checked too.
+    """
+    _, d = small_run
+    doc = d.to_dict()
+    assert doc["gamma_uncontrolled"] == pytest.approx(0.610576, rel=5e-4)
+    assert doc["gamma_paper_nonlinear"] == pytest.approx(0.414561, rel=5e-4)
+    assert doc["gamma_paper_linear"] == pytest.approx(0.503752, rel=5e-4)
+    assert doc["gamma_paper_nonlinear"] < doc["gamma_paper_linear"] < doc["gamma_uncontrolled"]
 
 
 def test_quick_cold_start_design_beats_table6_and_linear():

@@ -107,21 +107,27 @@ def _public_callables(mod):
                     yield f"{mod.__name__}.{name}.{mname}", func, func.__doc__
 
 
+def _module_problems(mod, exempt=frozenset()) -> list[str]:
+    """``"qualified name: missing, parameters"`` for each public callable of ``mod`` with undocumented ones."""
+    problems = []
+    for qual, func, doc in _public_callables(mod):
+        if func in exempt:
+            continue
+        need = _required(func)
+        if not need:
+            continue
+        have = documented_parameters(doc)
+        missing = [n for n in need if n not in have]
+        if missing:
+            problems.append(f"{qual}: {', '.join(missing)}")
+    return problems
+
+
 def _undocumented():
     exempt = _exempt()
     problems = []
     for modname in _modules():
-        mod = importlib.import_module(modname)
-        for qual, func, doc in _public_callables(mod):
-            if func in exempt:
-                continue
-            need = _required(func)
-            if not need:
-                continue
-            have = documented_parameters(doc)
-            missing = [n for n in need if n not in have]
-            if missing:
-                problems.append(f"{qual}: {', '.join(missing)}")
+        problems += _module_problems(importlib.import_module(modname), exempt)
     return problems
 
 
@@ -154,5 +160,60 @@ def test_public_parameters_documented():
                           + "\n  ".join(problems))
 
 
-def test_allowlist_lists_only_the_two_packages_in_progress():
-    assert all(m.startswith(("rollerbattery.model", "rollerbattery.transit")) for m in TEMPORARY_ALLOWLIST)
+def test_every_module_is_checked():
+    """No module is exempt, and the walk reaches the subpackages (model, transit, linear, design, study)."""
+    assert TEMPORARY_ALLOWLIST == ()
+    mods = set(_modules())
+    for name in ("rollerbattery.cli", "rollerbattery.model.system", "rollerbattery.transit.simulate",
+                 "rollerbattery.linear.modal", "rollerbattery.design.nonlinear", "rollerbattery.study.sweep"):
+        assert name in mods
+
+
+def test_checker_flags_undocumented_parameters():
+    """The check can fail: a function, a method and an ``__init__`` each missing one documented parameter."""
+    import textwrap
+    import types
+
+    mod = types.ModuleType("rollerbattery_doc_probe")
+    exec(textwrap.dedent('''
+        def documented(a, b):
+            """Both.
+
+            Parameters
+            ----------
+            a, b : float
+                Numbers.
+            """
+
+        def half(a, b):
+            """One.
+
+            Parameters
+            ----------
+            a : float
+                A number.
+            """
+
+        class Thing:
+            """A thing.
+
+            Parameters
+            ----------
+            x : int
+                Size.
+            """
+
+            def __init__(self, x, y):
+                pass
+
+            def method(self, z):
+                """No sections."""
+
+            def _private(self, w):
+                pass
+        '''), mod.__dict__)
+    for obj in (mod.documented, mod.half, mod.Thing):
+        obj.__module__ = mod.__name__
+    assert sorted(_module_problems(mod)) == ["rollerbattery_doc_probe.Thing.__init__: y",
+                                             "rollerbattery_doc_probe.Thing.method: z",
+                                             "rollerbattery_doc_probe.half: b"]

@@ -278,3 +278,75 @@ def test_plot(linears, tmp_path):
 def test_default_grid():
     f = default_freqs()
     assert f.shape == (1001,) and f[0] == 0.02 and f[-1] == 0.40
+
+
+# -- the frequency band (Eq. 8's f0, f1) ------------------------------------------------------------
+def test_default_band_is_unchanged_and_explicit_band_equals_default(params, problems):
+    from rollerbattery.linear.frc import DEFAULT_BAND, battery_frcs, frequency_grid
+
+    assert DEFAULT_BAND == (0.02, 0.40)
+    np.testing.assert_array_equal(frequency_grid(), np.linspace(0.02, 0.40, 1001))  # the grid before the option
+    np.testing.assert_array_equal(frequency_grid((0.02, 0.40), 1001), default_freqs())
+    ctrl, unc = battery_frcs(params, "paper-linear-skew", "skew")
+    ctrl_b, unc_b = battery_frcs(params, "paper-linear-skew", "skew", band=(0.02, 0.40))
+    for kind in OBJECTIVE_KINDS:  # bit-identical, not approximately equal
+        assert frc_objective(ctrl_b, kind) == frc_objective(ctrl, kind)
+        assert frc_objective(unc_b, kind) == frc_objective(unc, kind)
+    prob = LinearAbsorberProblem(params, "skew", band=(0.02, 0.40), n_freqs=1001)
+    x = prob.x_from_absorbers(preset("paper-linear-skew"))
+    assert prob.evaluate(x) == problems["skew"].evaluate(x)
+
+
+def test_non_default_band_changes_the_grid_consistently(params, problems):
+    from rollerbattery.linear.frc import battery_frcs
+
+    ctrl, unc = battery_frcs(params, "paper-linear-nonsym", "nonsym", band=(0.05, 0.30), n_freqs=501)
+    assert ctrl.freqs.shape == (501,) and ctrl.freqs[0] == 0.05 and ctrl.freqs[-1] == 0.30
+    np.testing.assert_array_equal(unc.freqs, ctrl.freqs)
+    ctrl0, _ = battery_frcs(params, "paper-linear-nonsym", "nonsym")
+    assert frc_objective(ctrl) < frc_objective(ctrl0)  # a positive integrand over a narrower band
+    # the fast design objective on the same band is the area of the full pipeline
+    prob = LinearAbsorberProblem(params, "nonsym", band=(0.05, 0.30), n_freqs=501)
+    np.testing.assert_array_equal(prob.freqs, ctrl.freqs)
+    x = prob.x_from_absorbers(preset("paper-linear-nonsym"))
+    assert prob.evaluate(x) == pytest.approx(frc_objective(ctrl), rel=1e-9)
+    assert prob.evaluate(x) != problems["nonsym"].evaluate(x)
+
+
+@pytest.mark.parametrize("band, needle", [
+    ((0.5, 0.1), "band = (0.5, 0.1): need 0 < F0 < F1"),
+    ((0.0, 0.3), "band = (0.0, 0.3): need 0 < F0 < F1"),
+    ((-0.1, 0.3), "need 0 < F0 < F1"),
+    ((0.1, float("inf")), "need 0 < F0 < F1"),
+    ((float("nan"), 0.3), "need 0 < F0 < F1"),
+    ((0.1,), "band = (0.1,): need two numbers (F0, F1)"),
+    ((0.1, 0.2, 0.3), "need two numbers"),
+    ("ab", "need two numbers"),
+])
+def test_bad_band_is_refused_naming_it(params, band, needle):
+    from rollerbattery.linear.frc import FrequencyBandError, battery_frcs, check_band
+
+    with pytest.raises(FrequencyBandError) as exc:
+        check_band(band)
+    assert needle in str(exc.value) and exc.value.parameter == "band"
+    assert isinstance(exc.value, ValueError)
+    with pytest.raises(FrequencyBandError, match="band = "):
+        LinearAbsorberProblem(params, "skew", band=band)
+    with pytest.raises(FrequencyBandError, match="band = "):
+        battery_frcs(params, None, "skew", band=band)
+
+
+def test_bad_grid_count_and_mixed_grid_are_refused():
+    from rollerbattery.linear.frc import FrequencyBandError, frequency_grid, parse_band, resolve_freqs
+
+    for n in (1, 0, 200_001, 2.5, True):
+        with pytest.raises(FrequencyBandError, match=r"n_freqs = .*: need an integer in 2\.\.200000"):
+            frequency_grid(n_freqs=n)
+    with pytest.raises(FrequencyBandError, match="give either freqs or band/n_freqs, not both"):
+        resolve_freqs(np.linspace(0.1, 0.2, 5), band=(0.1, 0.2))
+    assert parse_band(" 0.05 , 0.3") == (0.05, 0.3)
+    for text in ("0.1", "a,b", "0.1,0.2,0.3", ""):
+        with pytest.raises(FrequencyBandError, match="expected F0,F1"):
+            parse_band(text)
+    with pytest.raises(FrequencyBandError, match="need 0 < F0 < F1"):
+        parse_band("0.5,0.1")

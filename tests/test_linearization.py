@@ -9,6 +9,16 @@ from rollerbattery.model.elements import BATTERY_PARAMS
 from rollerbattery.model.system import System
 
 
+FD_STEP = 1e-7
+"""Central-difference step. The Gaussian of Eqs. 6-7 makes the truncation error of the absorber rows
+eps^2 |xi_k| / ((1 - xi_k) x^2): 1.4e-8 relative for A4 (x = 4e-4, xi_k = -0.29) at this step; the
+other rows are exact to about 3e-11 (rounding)."""
+ROW_RTOL = 1e-6
+"""Tolerance of each row of K, C relative to that row's largest entry. The rows' scales span eight
+decades (beam eta_4: beta_4^4 = 1.5e4; absorber A1: k (1 - xi_k) = 1e-4), so one tolerance on
+max|K| cannot see the absorber rows."""
+
+
 @pytest.fixture(scope="module", params=["none", "paper-linear-nonsym", "paper-nonlinear"])
 def system(request):
     from rollerbattery.parameters import Parameters
@@ -16,23 +26,114 @@ def system(request):
     return System(Parameters().with_absorbers(request.param))
 
 
-def test_stiffness_damping_mass_by_finite_differences(system):
-    lin = system.linearize()
+def finite_difference_matrices(system, eps=FD_STEP):
+    """K and C of ``system`` by central differences of F(q, q') of M(q) q'' = F about q = q' = 0.
+
+    Parameters
+    ----------
+    system : System
+        The model (no vehicle), n DOFs.
+    eps : float
+        Step in every coordinate and velocity (nondimensional).
+
+    Returns
+    -------
+    K, C : ndarray, shape (n, n)
+        -dF/dq and -dF/dq'.
+    """
     n = system.n
     z = np.zeros(n)
-    eps = 1e-6
-    K_fd = np.zeros((n, n))
-    C_fd = np.zeros((n, n))
+    K = np.zeros((n, n))
+    C = np.zeros((n, n))
     for j in range(n):
         e = np.zeros(n)
         e[j] = eps
-        K_fd[:, j] = -(system.mass_and_force(e, z)[1] - system.mass_and_force(-e, z)[1]) / (2 * eps)
-        C_fd[:, j] = -(system.mass_and_force(z, e)[1] - system.mass_and_force(z, -e)[1]) / (2 * eps)
-    scale = np.abs(lin.K).max()
-    np.testing.assert_allclose(K_fd, lin.K, atol=1e-7 * scale)
-    np.testing.assert_allclose(C_fd, lin.C, atol=1e-9)
-    np.testing.assert_allclose(system.mass_and_force(z, z)[0], lin.M, atol=1e-14)
-    assert np.abs(lin.K - lin.K.T).max() < 1e-12 * scale  # conservative: symmetric stiffness
+        K[:, j] = -(system.mass_and_force(e, z)[1] - system.mass_and_force(-e, z)[1]) / (2 * eps)
+        C[:, j] = -(system.mass_and_force(z, e)[1] - system.mass_and_force(z, -e)[1]) / (2 * eps)
+    return K, C
+
+
+def assert_rows_close(actual, desired, rtol, dofs):
+    """Every row of ``actual`` equals that of ``desired`` to ``rtol`` times the row's largest |entry|.
+
+    Each row is one equation of motion, at the scale of its own coordinate's stiffness (or damping,
+    mass). Raises AssertionError naming the worst rows.
+
+    Parameters
+    ----------
+    actual, desired : ndarray, shape (n, n)
+        The matrices compared; the row scales are those of ``desired``.
+    rtol : float
+        Relative tolerance per row.
+    dofs : sequence of str
+        Row names, for the message.
+    """
+    scale = np.abs(desired).max(axis=1)
+    scale = np.where(scale > 0, scale, 1.0)  # an all-zero row must stay zero to rtol
+    err = np.abs(actual - desired).max(axis=1) / scale
+    bad = np.nonzero(err > rtol)[0]
+    assert bad.size == 0, "rows beyond rtol = %g: " % rtol + ", ".join(
+        f"{dofs[i]} ({err[i]:.2e})" for i in bad[np.argsort(-err[bad])][:5])
+
+
+def test_stiffness_damping_mass_by_finite_differences(system):
+    lin = system.linearize()
+    K_fd, C_fd = finite_difference_matrices(system)
+    assert_rows_close(K_fd, lin.K, ROW_RTOL, system.dofs)
+    assert_rows_close(C_fd, lin.C, ROW_RTOL, system.dofs)  # F is linear in q' at q = 0: exact to rounding
+    z = np.zeros(system.n)
+    assert_rows_close(system.mass_and_force(z, z)[0], lin.M, 1e-13, system.dofs)
+    assert_rows_close(lin.K.T, lin.K, 1e-13, system.dofs)  # conservative: symmetric stiffness
+
+
+def _flip(params, site, field):
+    """``params`` with one absorber's ``xi_k`` or ``xi_d`` of the opposite sign."""
+    ab = dict(params.absorbers)
+    ab[site] = ab[site].model_copy(update={field: -getattr(ab[site], field)})
+    return params.with_absorbers(ab)
+
+
+@pytest.fixture(scope="module")
+def nonlinear_fd():
+    from rollerbattery.parameters import Parameters
+
+    p = Parameters().with_absorbers("paper-nonlinear")
+    s = System(p)
+    return p, s, finite_difference_matrices(s)
+
+
+@pytest.mark.parametrize("site", ["A1", "A2", "A3", "A4", "B1", "B2", "C"])
+def test_sign_error_in_xi_is_rejected(nonlinear_fd, site):
+    """A linearization made with -xi_k (or -xi_d) at one site fails the comparison above, at that site's row.
+
+    The sign error turns k (1 - xi_k) into k (1 + xi_k), a relative change 2 |xi_k| / (1 - xi_k) of the
+    absorber's diagonal entry: 0.45 for A4 (xi_k = -0.29), the smallest of Table 6, against ROW_RTOL =
+    1e-6. For A1 (k (1 - 0.87) = 1.0e-4) the change, 1.3e-3, was inside the former tolerance
+    1e-7 max|K| = 1.5e-3.
+    """
+    p, s, (K_fd, C_fd) = nonlinear_fd
+    # the smallest change a sign error makes, relative to either value, is far above the tolerance
+    assert min(2 * abs(x) / (1 + abs(x)) for a in p.absorbers.values() for x in (a.xi_k, a.xi_d)) > 1e4 * ROW_RTOL
+    for field, fd, which in (("xi_k", K_fd, "K"), ("xi_d", C_fd, "C")):
+        wrong = getattr(System(_flip(p, site, field)).linearize(), which)
+        with pytest.raises(AssertionError, match=f"delta_{site} "):
+            assert_rows_close(fd, wrong, ROW_RTOL, s.dofs)
+
+
+def test_absorber_block_is_eqs_6_7_at_small_stroke(nonlinear_fd):
+    """K and C at the absorber strokes are k (1 - xi_k) and d (1 - xi_d) (Eqs. 6-7; docs/model.md item 13).
+
+    Computed from the Absorber's k = (2 pi f)^2 m and d = 4 pi zeta f m, independently of the derived
+    equations. The stroke delta is the absorber's own coordinate: its spring and damper couple to no
+    other coordinate, so the off-diagonal entries of these rows are zero.
+    """
+    p, s, _ = nonlinear_fd
+    lin = s.linearize()
+    for site, a in p.absorbers.items():
+        i = s.index(f"delta_{site}")
+        assert lin.K[i, i] == pytest.approx(a.stiffness * (1 - a.xi_k), rel=1e-12)
+        assert lin.C[i, i] == pytest.approx(a.damping * (1 - a.xi_d), rel=1e-12)
+        assert np.count_nonzero(np.delete(lin.K[i], i)) == 0 and np.count_nonzero(np.delete(lin.C[i], i)) == 0
 
 
 def test_grip_input_matrix_by_finite_differences(system):
@@ -114,4 +215,6 @@ def test_lagrange_equals_dalembert(rng):
             e[j] = 1.0
             Q[j] = gen.battery_energy(u, e, w, z, z, p)[2] * ud[j]  # Q_j = -c_j(u) u'_j
         rhs -= Q
-        np.testing.assert_allclose(lhs, rhs, atol=1e-7 * np.abs(rhs).max())
+        # each equation at the scale of its own terms (the absorber equations are 1e-3 of the cable's)
+        scale = np.abs(M) @ np.abs(udd) + np.abs(f)
+        assert np.all(np.abs(lhs - rhs) <= 1e-7 * scale), np.max(np.abs(lhs - rhs) / scale)

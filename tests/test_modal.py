@@ -1,12 +1,13 @@
-"""Modal analysis against the paper's Tables 1, 4, 5 (issue 2 acceptance)."""
+"""Modal analysis against the paper's Tables 1, 4, 5, and the pairing of damped roots with undamped modes."""
 
 import json
 
 import numpy as np
 import pytest
 
-from rollerbattery.linear.modal import modal_analysis
-from rollerbattery.model.system import System
+from rollerbattery.linear.modal import mac_matrix, modal_analysis
+from rollerbattery.model.system import LinearSystem, System
+from rollerbattery.parameters import preset
 from rollerbattery.reference import modal_table
 
 from conftest import SHARED
@@ -84,12 +85,19 @@ def test_result_serialization(params, tmp_path):
     r = _modes(params, None, 9)
     d = r.to_dict()
     assert [m["index"] for m in d["modes"]] == list(range(1, 10))
-    assert set(d["modes"][0]) >= {"index", "f", "zeta", "modal_mass", "modal_stiffness", "dominant", "shares"}
+    assert set(d["modes"][0]) >= {"index", "f", "zeta", "modal_mass", "modal_stiffness", "dominant", "shares",
+                                  "overdamped", "mac", "roots"}
     assert 0.005 < d["modes"][0]["zeta"] < 0.02  # a fraction, not percent
+    assert d["real_roots"] == [] and not any(m["overdamped"] for m in d["modes"])
+    lam = d["modes"][0]["roots"]
+    assert lam[0]["im"] > 0 and lam[1] == {"re": lam[0]["re"], "im": -lam[0]["im"]}
     r.to_netcdf(tmp_path / "m.nc")
     ds = xr.open_dataset(tmp_path / "m.nc")
     np.testing.assert_allclose(ds["f"].values, r.f)
     assert list(ds["dof"].values) == list(r.dofs)
+    np.testing.assert_array_equal(ds["root_re"].values + 1j * ds["root_im"].values, r.roots)
+    np.testing.assert_array_equal(ds["mac"].values, r.mac)
+    assert ds["overdamped"].dtype == bool and ds.sizes["real_root"] == 0
 
 
 def test_dof_names_follow_the_paper(params):
@@ -101,3 +109,99 @@ def test_dof_names_follow_the_paper(params):
     assert s.dofs[32:] == tuple(f"delta_{n}" for n in ("A1", "A2", "A3", "A4", "B1", "B2", "C"))
     assert s.n == 39
     assert System(params.with_absorbers(None)).n == 30
+
+
+# -- pairing of the damped roots with the undamped modes (docs/model.md item 14) ----------------------
+def _with_b1_damping(params, zeta):
+    """Table 3 skew absorbers with the B1 absorber's damping ratio set to ``zeta``."""
+    ab = dict(preset("paper-linear-skew"))
+    ab["B1"] = ab["B1"].model_copy(update={"zeta": zeta})
+    return modal_analysis(System(params.with_absorbers(ab)).linearize(), 16)
+
+
+@pytest.mark.parametrize("absorbers", [None, "paper-linear-skew", "paper-linear-nonsym"])
+def test_paper_tables_pair_unambiguously(params, absorbers):
+    """Tables 1, 4, 5: every kept mode is matched to one damped root whose eigenvector is >= 90 % that mode.
+
+    An ambiguous pairing (two undamped modes sharing a damped eigenvector) shows as a MAC near 0.5; the
+    smallest here is 0.93 (Table 4, mode 15). No mode is overdamped.
+    """
+    r = _modes(params, absorbers, 9 if absorbers is None else 16)
+    assert r.mac.min() > 0.9
+    assert not r.overdamped.any() and r.real_roots.size == 0
+
+
+def test_mac_columns_sum_to_one(params):
+    """With all n undamped modes, the MAC of a damped eigenvector over the modes is a partition of its M-norm."""
+    lin = System(params.with_absorbers("paper-linear-nonsym")).linearize()
+    import scipy.linalg as sla
+
+    _, phi = sla.eigh(lin.K, lin.M)
+    n = lin.n
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(lin.M, lin.K), -np.linalg.solve(lin.M, lin.C)]])
+    _, V = sla.eig(A)
+    mac = mac_matrix(lin.M, phi, V[:n])
+    np.testing.assert_allclose(mac.sum(axis=0), 1.0, rtol=1e-10)
+    assert mac.min() >= 0.0 and mac.max() <= 1.0 + 1e-12
+
+
+def test_damper_coupled_pair_beside_an_undamped_mode():
+    """Three oscillators (M = I, omega = 1, 1.02, 1.1), a damper on q1 + q3 (C = 0.15 b b^T, b = (1, 0, 1)).
+
+    q2 is an exact eigenvector of the damped system: mode 2 has lambda = 1.02 i and zeta = 0. The damper
+    draws the |lambda| of modes 1 and 3 together (1.046, 1.052), past 1.02, so pairing by |lambda| order
+    would give mode 1 the undamped root (zeta 0) and mode 2 a damping of 0.125.
+    """
+    w = np.array([1.0, 1.02, 1.1])
+    C = 0.15 * np.array([[1.0, 0.0, 1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 1.0]])
+    lin = LinearSystem(M=np.eye(3), C=C, K=np.diag(w**2), dofs=("theta_A1", "theta_A2", "theta_A3"),
+                       B_h=np.zeros((3, 8)), point_jacobians={})
+    r = modal_analysis(lin)
+    np.testing.assert_allclose(2 * np.pi * r.f, w, rtol=1e-14)
+    assert abs(r.zeta[1]) < 1e-12 and r.roots[1, 0] == pytest.approx(1.02j, rel=1e-12) and r.mac[1] > 1 - 1e-12
+    assert r.zeta[0] > 0.1 and r.zeta[2] > 0.01  # both damped by the damper
+    # the case discriminates: the smallest |lambda| is the undamped root of mode 2, not a root of mode 1
+    upper = r.roots[:, 0]
+    assert np.argmin(np.abs(upper)) == 1
+
+
+@pytest.mark.parametrize("zeta", [0.9, 1.5])
+def test_heavily_damped_absorber(params, zeta):
+    """The B1 absorber of Table 3 (skew) with zeta 0.9 and 1.5: mode 4 (f = 0.064, 69 % delta_B1).
+
+    At 1.5 its roots are real (overdamped) and are reported: ``real_roots`` lists them, mode 4 is flagged
+    and zeta = -(r1 + r2)/(2 sqrt(r1 r2)) >= 1. The modes in which B1 barely strokes keep the damping
+    ratios they have with the nominal B1 absorber (measured within 0.3 %, checked to 1 %); pairing by
+    |lambda| order drops the real roots and moves every later mode's zeta one mode down (mode 6 would
+    get 0.022 for 0.030, a 25 % change).
+    """
+    nominal = _modes(params, "paper-linear-skew", 16)
+    r = _with_b1_damping(params, zeta)
+    np.testing.assert_array_equal(r.f, nominal.f)  # the undamped modes do not see the damping
+    assert r.dominant()[3] == "delta_B1"
+    # the absorber-dominated mode carries about the absorber's own damping ratio
+    assert 0.9 * zeta < r.zeta[3] < 1.1 * zeta
+    assert list(np.nonzero(r.overdamped)[0]) == ([3] if zeta > 1 else [])
+    if zeta > 1:
+        assert r.real_roots.size == 2 and np.all(r.real_roots < 0)
+        np.testing.assert_array_equal(np.sort(r.roots[3].real), r.real_roots)
+        assert np.all(r.roots[3].imag == 0) and r.zeta[3] >= 1
+        d = r.to_dict()
+        assert d["modes"][3]["overdamped"] and d["real_roots"] == r.real_roots.tolist()
+    else:
+        assert r.real_roots.size == 0 and r.roots[3, 0].imag > 0
+    # modes in which the B1 absorber barely strokes (< 2 % of the largest coordinate): modes 6-13
+    far = np.abs(r.shapes[r.dofs.index("delta_B1")]) < 0.02
+    assert far.sum() == 8 and not far[:5].any()
+    np.testing.assert_allclose(r.zeta[far], nominal.zeta[far], rtol=1e-2)
+
+
+def test_overdamped_result_writes_netcdf(params, tmp_path):
+    import xarray as xr
+
+    r = _with_b1_damping(params, 1.5)
+    r.to_netcdf(tmp_path / "od.nc")
+    ds = xr.open_dataset(tmp_path / "od.nc")
+    np.testing.assert_array_equal(ds["real_roots"].values, r.real_roots)
+    np.testing.assert_array_equal(ds["overdamped"].values, r.overdamped)
+    np.testing.assert_array_equal(ds["zeta"].values, r.zeta)

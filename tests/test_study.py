@@ -1,4 +1,4 @@
-"""Operating-speed study (issue 7): speed sweep, admissible speed, mistuning, their commands."""
+"""Operating-speed study: speed sweep, admissible speed, mistuning, their commands."""
 
 import json
 import math
@@ -46,12 +46,21 @@ def test_sweep_shapes_and_single_transits(sweep):
     for k, name in enumerate(sweep.designs):
         for j, v in enumerate(sweep.speeds):
             r = simulate_transit(Parameters().with_absorbers(name), v)
-            # none and paper-linear-nonsym are the first design of their batch: the same integration;
-            # paper-nonlinear shares the batch (and the operators) of paper-linear-nonsym: same to the tolerance
-            tol = 1e-12 if name != "paper-nonlinear" else 1e-2
-            assert ds["Gamma"].values[k, j] == pytest.approx(r.gamma, rel=tol)
-            np.testing.assert_allclose(ds["Max"].values[k, j], r.max, rtol=tol)
-            np.testing.assert_allclose(ds["Mean"].values[k, j], r.mean, rtol=tol)
+            if name != "paper-nonlinear":
+                # the first design of its batch: the same integration, rounding only
+                tol_gamma = tol_max = tol_mean = 1e-12
+            else:
+                # shares the batch (and the exponential operators) of paper-linear-nonsym, so its steps
+                # differ from its own transit's: agreement to the integrator's error, not to rounding.
+                # Measured at v_T = 0.02, 0.03 (commit 35aaa38): Gamma 9.1e-5, Max 1.6e-3, Mean 9.6e-4
+                # with the default solver; with its rtol moved by 1e-14 to 5e-2 relative (other step
+                # sequences, same accuracy) up to Gamma 1.8e-4, Max 7.6e-3, Mean 1.8e-3. Caught: Table 6
+                # with C's f x 1.01 (Max 5e-2), A1's xi_d = 0 (Gamma 8e-3); a 1 % change of A1's f
+                # (Max 5e-3) is inside the integrator's error.
+                tol_gamma, tol_max, tol_mean = 5e-4, 1e-2, 5e-3
+            assert ds["Gamma"].values[k, j] == pytest.approx(r.gamma, rel=tol_gamma)
+            np.testing.assert_allclose(ds["Max"].values[k, j], r.max, rtol=tol_max)
+            np.testing.assert_allclose(ds["Mean"].values[k, j], r.mean, rtol=tol_mean)
     # the designs are stored with the result
     assert ds["absorber"].sel(design="paper-nonlinear", site="C", field="xi_k").item() == pytest.approx(
         resolve_designs("paper-nonlinear")[0].absorbers["C"].xi_k)

@@ -38,9 +38,36 @@ def test_uncontrolled_peaks_match_table8(uncontrolled):
 def test_absorbers_calm_the_battery(uncontrolled, nonlinear, params):
     linear = simulate_transit(params, absorbers="paper-linear-nonsym")
     assert nonlinear.gamma < linear.gamma < uncontrolled.gamma
-    gi = [POINTS.index(p) for p in GAMMA_POINTS]
-    integ = nonlinear.mean[gi].sum() * nonlinear.time[-1]
-    assert integ == pytest.approx(nonlinear.gamma, rel=1e-12)  # Gamma = time integral of the 7 |a|
+
+
+EQ9_POINTS = ("C", "B1", "B2", "A1", "A2", "A3", "A4")
+"""Eq. 9: Gamma = int_0^T (|a_C| + |a_B1| + |a_B2| + |a_A1| + ... + |a_A4|) dt; the sheaves are not in it."""
+
+
+@pytest.mark.parametrize("which", ["uncontrolled", "nonlinear"])
+def test_gamma_and_mean_recomputed_from_the_accelerations(which, request):
+    """Gamma (Eq. 9) and Mean(|a|) from the recorded acceleration vectors, by Simpson's rule.
+
+    The result integrates |a| by the trapezoidal rule; Simpson's rule on the same 20 samples per unit
+    time differs by 3e-6 (Gamma) and 1.7e-4 (Mean, worst point). The tolerances 1e-4 and 1e-3 fail for
+    a point left out of Gamma (the smallest, C, is 1.8 % of it), a sheave put in (>= 19 %), one
+    component of a in place of |a|, or a Mean divided by a window length off by more than 0.1 %.
+    """
+    from scipy.integrate import simpson
+
+    r = request.getfixturevalue(which)
+    assert set(GAMMA_POINTS) == set(EQ9_POINTS)
+    amag = np.sqrt(r.acceleration[..., 0] ** 2 + r.acceleration[..., 1] ** 2)
+    integ = simpson(amag, x=r.time, axis=0)
+    eq9 = [POINTS.index(p) for p in EQ9_POINTS]
+    gamma = integ[eq9].sum()
+    assert r.gamma == pytest.approx(gamma, rel=1e-4)
+    assert integ[eq9].min() > 100 * 1e-4 * gamma  # so leaving out any one point fails
+    assert integ[:8].min() > 100 * 1e-4 * gamma  # and so does adding a sheave
+    T = 2.823 / r.speed  # the transit window [0, 2.823 / v_T] (docs/model.md item 17)
+    assert r.time[0] == 0.0 and r.time[-1] == pytest.approx(T, abs=0.5 / 20.0)
+    np.testing.assert_allclose(r.mean, integ / r.time[-1], rtol=1e-3)
+    np.testing.assert_array_equal(r.max, amag.max(axis=0))
 
 
 def test_halving_the_tolerance_moves_no_peak_by_half_a_percent(params):

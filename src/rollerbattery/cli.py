@@ -93,6 +93,8 @@ def modal(
         result, system, rows, table = modal_report(absorbers, n, params)
     except _params.ParameterError as exc:
         _fail(str(exc))
+    except ValueError as exc:  # accepted values the eigen-solver cannot handle (numpy's LinAlgError included)
+        _fail(f"modal analysis failed: {exc}", code=1)
     if out is not None:
         result.to_netcdf(out)
     if plot is not None:
@@ -107,6 +109,7 @@ def modal(
         d["paper_table"] = table
         d["comparison"] = rows
         d["wall_s"] = time.perf_counter() - t0
+        d = json.loads(json.dumps(d), parse_constant=lambda _: None)  # NaN (e.g. an overdamped mode's) as null
         typer.echo(json.dumps(d, indent=1))
         return
     from rich.console import Console
@@ -187,27 +190,38 @@ def frc(
         "--out", help="netCDF file for the controlled FRCs (the uncontrolled go to <stem>_uncontrolled.nc)")] = None,
     plot: Annotated[Optional[Path], typer.Option(
         "--plot", help="directory for controlled-vs-uncontrolled figures (paper Figs. 10-13)")] = None,
-    n_freqs: Annotated[int, typer.Option("--n-freqs", help="frequency grid points on [0.02, 0.40]")] = 1001,
+    n_freqs: Annotated[int, typer.Option("--n-freqs", help="frequency grid points on the --band, 3..200000")] = 1001,
+    band: Annotated[Optional[str], typer.Option(
+        "--band", help="frequency band F0,F1 of the FRCs and of Lambda (Eq. 8), cycles per unit time, "
+                       "0 < F0 < F1 (default 0.02,0.40)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of tables")] = False,
     params: ParamsOpt = None,
 ) -> None:
-    """Acceleration FRCs of the 15 points under harmonic roller forces, controlled vs uncontrolled."""
-    _one_blas_thread()
-    import numpy as np
+    """Acceleration FRCs of the 15 points under harmonic roller forces, controlled vs uncontrolled.
 
+    The grid is --n-freqs uniform points on --band F0,F1 (default 1001 on 0.02,0.40); the objectives
+    (area = Lambda of Eq. 8, peak, h2) are evaluated on it.
+    """
+    _one_blas_thread()
     t0 = time.perf_counter()
     if load not in _LOADS:
         _fail(f"--load {load!r}: allowed values are {', '.join(_LOADS)}")
     if not 3 <= n_freqs <= 200_000:
         _fail(f"--n-freqs {n_freqs}: allowed range 3..200000")
-    from .design.console import FIGURE_POINTS, print_frc_summary
+    from .design.console import print_frc_summary
     from .design.objectives import frc_objective
-    from .linear.frc import battery_frcs
+    from .figures import frc_figures
+    from .linear.frc import DEFAULT_BAND, FrequencyBandError, battery_frcs, parse_band
+
+    try:
+        f_band = DEFAULT_BAND if band is None else parse_band(band)
+    except FrequencyBandError as exc:
+        _fail(f"--band {band}: {exc.requirement}")
 
     spec = absorbers if absorbers is not None else f"paper-linear-{load}"
     p = _load(params, None)
     try:
-        ctrl, unc = battery_frcs(p, spec, load, np.linspace(0.02, 0.40, n_freqs))
+        ctrl, unc = battery_frcs(p, spec, load, band=f_band, n_freqs=n_freqs)
     except _params.ParameterError as exc:
         _fail(str(exc))
     if out is not None:
@@ -216,10 +230,11 @@ def frc(
         unc.to_netcdf(out.with_name(f"{out.stem}_uncontrolled{out.suffix or '.nc'}"))
     figures = []
     if plot is not None:
-        from .plotting_frc import plot_frc
+        from .linear.plotting import plot_frc
 
         plot.mkdir(parents=True, exist_ok=True)
-        for fig, pts in FIGURE_POINTS[load].items():
+        for f in frc_figures(load):
+            fig, pts = f.slug, f.items
             path = plot / f"{fig}_{load}_{'_'.join(pts)}.png"
             plot_frc(ctrl, points=pts, reference=unc, path=path, ncols=1)
             figures.append(str(path))
@@ -228,7 +243,7 @@ def frc(
         figures.append(str(path))
     peaks = {k: {n: {"f": f, "amplitude": a} for n, (f, a) in r.peaks("acceleration").items()}
              for k, r in (("c", ctrl), ("u", unc))}
-    summary = {"load": load, "absorbers": spec, "n_freqs": n_freqs,
+    summary = {"load": load, "absorbers": spec, "n_freqs": n_freqs, "band": [float(v) for v in f_band],
                "objective": {k: frc_objective(ctrl, k) for k in _OBJECTIVES},
                "objective_uncontrolled": {k: frc_objective(unc, k) for k in _OBJECTIVES},
                "peaks": peaks["c"], "peaks_uncontrolled": peaks["u"], "figures": figures,
@@ -263,9 +278,28 @@ def design_linear(
     as_json: Annotated[bool, typer.Option("--json", help="print the result as JSON (tables go to stderr)")] = False,
     progress: Annotated[Optional[bool], typer.Option(
         "--progress/--no-progress", help="progress bar on stderr (default: when stderr is a terminal)")] = None,
+    band: Annotated[Optional[str], typer.Option(
+        "--band", help="battery: frequency band F0,F1 of the objective (Lambda, Eq. 8), cycles per unit time, "
+                       "0 < F0 < F1, 1001 points (default 0.02,0.40)")] = None,
+    bounds: Annotated[Optional[Path], typer.Option(
+        "--bounds", help="battery: TOML file of DE bounds per absorber, e.g. [A1] f = [0.05, 0.19] "
+                         "(0 < lo < hi < 100), zeta = [0.003, 0.07] (fraction, 0 <= lo < hi < 10); absorbers and "
+                         "keys left out keep the defaults (f: A 0.05-0.19, B 0.05-0.33, C 0.25-0.33; "
+                         "zeta 0.003-0.07)")] = None,
     params: ParamsOpt = None,
 ) -> None:
-    """Tune the linear absorbers by Differential Evolution (paper Table 3), for the battery or any structure."""
+    """Tune the linear absorbers by Differential Evolution (paper Table 3), for the battery or any structure.
+
+    Battery (--load): the objective is evaluated on 1001 points of --band F0,F1 (default 0.02,0.40), for the
+    DE, the paper's Table 3 design and the uncontrolled battery alike; the DE bounds are MODEL_NOTES
+    section 5 item 22 with the B range widened to 0.33, replaced per absorber by --bounds FILE.toml:
+
+        [A1]
+        f = [0.05, 0.19]
+        zeta = [0.003, 0.07]
+
+    A --structure file carries its own band table and absorber bounds.
+    """
     _one_blas_thread()
     if (load is None) == (structure is None):
         _fail("give exactly one of --load (skew | nonsym) and --structure FILE.toml")
@@ -280,9 +314,25 @@ def design_linear(
         _fail("--params applies to the battery (--load), not to --structure")
     if structure is not None and not structure.is_file():
         _fail(f"--structure {structure}: no such file")
+    if structure is not None and (band is not None or bounds is not None):
+        _fail(f"{'--band' if band is not None else '--bounds'} applies to the battery (--load); "
+              "a --structure file has its own band table and absorber bounds")
+    from .linear.band import FrequencyBandError, parse_band
+
+    try:
+        f_band = None if band is None else parse_band(band)
+    except FrequencyBandError as exc:
+        _fail(f"--band {band}: {exc.requirement}")
+    if bounds is not None and not bounds.is_file():
+        _fail(f"--bounds {bounds}: no such file")
 
     from .design import linear as _lin
     from .design.console import print_design
+
+    try:
+        de_bounds = None if bounds is None else _lin.read_bounds(bounds)
+    except _lin.DesignInputError as exc:
+        _fail(f"--bounds {exc}")
 
     show = sys.stderr.isatty() if progress is None else progress
     client = _dask_client(scheduler)
@@ -292,15 +342,15 @@ def design_linear(
     try:
         if load is not None:
             p = _load(params, None)
-            result = _lin.design_battery(load, objective or "area", p, **settings)
+            result = _lin.design_battery(load, objective or "area", p, band=f_band, bounds=de_bounds, **settings)
         else:
             from .design.structure import load_structure
 
             result = _lin.design_structure(load_structure(structure), objective, **settings)
     except _params.ParameterError as exc:
         _fail(str(exc))
-    except _lin.DesignInputError as exc:  # incompatible checkpoint
-        _fail(f"--resume {resume}: {exc}")
+    except _lin.DesignInputError as exc:  # incompatible checkpoint (or refused input)
+        _fail(f"--resume {resume}: {exc}" if resume is not None and str(exc).startswith("cannot resume") else str(exc))
     finally:
         if client is not None:
             client.close()
@@ -347,7 +397,10 @@ def transit(
     except ValueError as exc:
         _fail(str(exc).replace("solver method", "--method").replace("solver rtol", "--rtol")
               .replace("solver sample_rate", "--sample-rate"))
-    res = simulate_transit(p, speed, solver)
+    try:
+        res = simulate_transit(p, speed, solver)
+    except ValueError as exc:  # refused settings, e.g. a transit window too long to record
+        _fail(str(exc))
     wall = time.perf_counter() - t0
     v = res.speed
     paper = transit_table(absorbers) if (params is None and abs(v - 0.025) < 1e-12) else None
@@ -363,7 +416,8 @@ def transit(
         if res.absorbers:
             res.plot(kind="cycles", path=plot / "transit_absorber_cycles.png")
     if as_json:
-        d = {"points": res.table(), "gamma": res.gamma, "status": res.status, "message": res.message,
+        dd = res.to_dict()  # NaN (a failed transit) as null
+        d = {"points": dd["points"], "gamma": dd["gamma"], "status": res.status, "message": res.message,
              "wall_s": wall, "speed": v, "absorbers": absorbers, "counts": res.counts, "solver": res.solver}
         if paper is not None:
             d["paper"] = {"column": paper["column"],
@@ -455,7 +509,9 @@ def design_nonlinear_cmd(
     speed: Annotated[Optional[float], typer.Option("--speed", help="design speed v_T, (0, 1] (default 0.025)")] = None,
     speeds: Annotated[Optional[str], typer.Option(
         "--speeds", help="several design speeds v1,v2,... in (0, 1] (robust design, issue 7)")] = None,
-    aggregate: Annotated[str, typer.Option("--aggregate", help="with --speeds: mean | max of the (weighted) Gammas")] = "mean",
+    aggregate: Annotated[Optional[str], typer.Option(
+        "--aggregate", help="with --speeds: max-ratio (default: the worst Gamma / Gamma_uncontrolled over the speeds) "
+                            "| max | mean of the (weighted) Gammas")] = None,
     weights: Annotated[Optional[str], typer.Option("--weights", help="with --speeds: positive weight per speed, w1,w2,...")] = None,
     from_linear: Annotated[Optional[Path], typer.Option(
         "--from-linear", help="linear design TOML (design-linear --out) the search box is derived from "
@@ -478,6 +534,9 @@ def design_nonlinear_cmd(
         "--warm-start", help="none (cold start) | linear | paper-nonlinear | linear,paper-nonlinear")] = "none",
     x_range: Annotated[Optional[str], typer.Option(
         "--x-range", help="search range of the stroke scale x, LOW:HIGH with 0 < LOW < HIGH (default 1e-4:0.1)")] = None,
+    box: Annotated[Optional[str], typer.Option(
+        "--box", help="search box: a scale S (f_factor**S, zeta_factor**S around the linear design; 1 = default) "
+                      "or a TOML file with f_factor, zeta_factor, f_range, zeta_range, xi_range, x_range")] = None,
     sample_rate: Annotated[float, typer.Option(
         "--sample-rate", help="samples per unit time of the DE's transits, (0, 1e4); reported Gammas use 20")] = 10.0,
     out: Annotated[Optional[Path], typer.Option(
@@ -500,7 +559,7 @@ def design_nonlinear_cmd(
             _fail(f"{'--speeds' if speeds is not None else '--speed'} {v}: allowed range is (0, 1]")
     if len(set(vs)) != len(vs):
         _fail(f"--speeds {speeds}: speeds must be distinct")
-    if aggregate not in _nl.AGGREGATES:
+    if aggregate is not None and aggregate not in _nl.AGGREGATES:
         _fail(f"--aggregate {aggregate!r}: allowed values are {', '.join(_nl.AGGREGATES)}")
     w = None
     if weights is not None:
@@ -526,6 +585,20 @@ def design_nonlinear_cmd(
         if not (0 < lo < hi < 100):
             _fail(f"--x-range {x_range}: need 0 < LOW < HIGH < 100")
         space_opts["x_range"] = (lo, hi)
+    scale = None
+    if box is not None:
+        try:
+            scale = float(box)
+        except ValueError:
+            if not Path(box).is_file():
+                _fail(f"--box {box!r}: neither a number (scale) nor a TOML file")
+            try:
+                box_opts = _nl.read_box(box)
+            except ValueError as exc:
+                _fail(f"--box: {exc}")
+            if "x_range" in box_opts and "x_range" in space_opts:
+                _fail("give the x range once: --x-range or x_range in the --box file")
+            space_opts.update(box_opts)
     if resume is not None and not resume.is_file():
         _fail(f"--resume {resume}: no such checkpoint file")
     if from_linear is not None and not from_linear.is_file():
@@ -533,10 +606,13 @@ def design_nonlinear_cmd(
     p = _load(params, None)
     try:
         space = _nl.search_space(from_linear, **space_opts)
+        if scale is not None:
+            space = space.scaled(scale)
     except _params.ParameterError as exc:
         _fail(f"--from-linear {from_linear}: {exc}")
     except ValueError as exc:
-        _fail(f"{'--from-linear ' + str(from_linear) if from_linear else '--x-range'}: {exc}")
+        where = "--box" if box is not None else ("--from-linear " + str(from_linear) if from_linear else "--x-range")
+        _fail(f"{where}: {exc}")
     outside = space.violations(_params.preset("paper-nonlinear"))
     if outside:
         typer.echo("note: the paper's Table 6 design lies outside this search box: " + "; ".join(outside[:4])

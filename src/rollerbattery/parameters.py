@@ -16,10 +16,11 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator,
+                      model_validator)
 
 ABSORBER_NAMES: tuple[str, ...] = ("A1", "A2", "A3", "A4", "B1", "B2", "C")
 """Names of the seven absorber sites, in the order of the paper's DOF vector (Eq. 5)."""
@@ -34,19 +35,65 @@ class ParameterError(ValueError):
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
 
+    @field_validator("*", mode="before")
+    @classmethod
+    def _numbers_only(cls, v: Any, info: ValidationInfo) -> Any:
+        # a TOML boolean or string is a type error in a numeric field, not 1, 0 or a parsed number
+        ann = cls.model_fields[info.field_name].annotation
+        kinds = set(get_args(ann)) | {ann}
+        if kinds & {float, int}:
+            values = [v]
+        elif isinstance(v, list) and any(get_args(k) == (float,) for k in kinds):  # mesh.nodes
+            values = v
+        else:
+            return v
+        for x in values:
+            if isinstance(x, (bool, str)):
+                raise ValueError(f"Input should be a number, not {type(x).__name__} {x!r}")
+        return v
+
+
+# Bounds beyond "positive" (docs/model.md, "Parameter ranges and extreme values"): lengths are in beam spans
+# L_b and masses in beam masses rho A_b L_b, so realistic values lie within a few decades of 1. The bounds
+# below lie decades outside that, where floating point still holds the model together.
+MAX_LENGTH = 1e3
+"""Largest battery, span and hanger length (beam spans): a thousand beam spans is no roller battery, and
+far beyond it the string's stiffness T/h underflows against its mass (the modal analysis fails near 1e14)."""
+
+MIN_SPAN = 1e-6
+"""Shortest free cable span (beam spans): a shorter one leaves its elements below the resolution of the
+node abscissae (the mesh collapses near 1e-16)."""
+
+MIN_MASS, MAX_MASS = 1e-9, 1e6
+"""Range of every lumped mass and of the cable's mass per length (beam masses): the mass matrix must stay
+positive definite in floating point (its factorization fails for mass ratios near 1e16, and masses near
+1e-200 make the equations non-finite)."""
+
+MIN_STROKE_SCALE = 1e-9
+"""Smallest stroke scale x of the absorber laws (Eqs. 6-7; beam spans): a smaller one makes the laws a step."""
+
+MIN_RAMP = 1e-6
+"""Shortest grip ramp parameter lc1 and difference lc - lc2 (beam spans): Eq. 1's cubic coefficients grow
+like 1/lc1^3 and 1/(lc - lc2)^3 and overflow for ramps shorter than about 1e-100; a ramp of 1e-6 is a step."""
+
 
 class Geometry(_Section):
     """Battery and cable-span geometry (nondimensional lengths, radians)."""
 
-    semi_length_stage1: float = Field(0.505, gt=0, description="half-length a1 of the stage-1 balancer (C to B_k)")
-    semi_length_stage2: float = Field(0.252, gt=0, description="half-length a2 of a stage-2 balancer (B_k to A_j)")
-    semi_length_stage3: float = Field(0.126, gt=0, description="half-length a3 of a stage-3 balancer (A_j to sheave)")
+    semi_length_stage1: float = Field(0.505, gt=0, le=MAX_LENGTH,
+                                      description="half-length a1 of the stage-1 balancer (C to B_k)")
+    semi_length_stage2: float = Field(0.252, gt=0, le=MAX_LENGTH,
+                                      description="half-length a2 of a stage-2 balancer (B_k to A_j)")
+    semi_length_stage3: float = Field(0.126, gt=0, le=MAX_LENGTH,
+                                      description="half-length a3 of a stage-3 balancer (A_j to sheave)")
     offset_stage1: float = Field(0.0, ge=0, lt=0.5, description="offset d1 from C down to the line of B1, B2")
     offset_stage2: float = Field(0.0077, ge=0, lt=0.5, description="offset d2 from B_k down to the line of its A_j")
     offset_stage3: float = Field(0.023, ge=0, lt=0.5, description="offset d3 from A_j down to its sheave centres")
     phi_R: float = Field(-0.253, gt=-math.pi / 2, lt=math.pi / 2, description="inclination of the battery frame (rad)")
-    left_span: float = Field(0.177, gt=0, description="free cable span L1 from the left support to P1")
-    right_span: float = Field(0.88, gt=0, description="free cable span L3 from P8 to the right support")
+    left_span: float = Field(0.177, ge=MIN_SPAN, le=MAX_LENGTH,
+                             description="free cable span L1 from the left support to P1")
+    right_span: float = Field(0.88, ge=MIN_SPAN, le=MAX_LENGTH,
+                              description="free cable span L3 from P8 to the right support")
 
 
 class Mesh(_Section):
@@ -75,18 +122,20 @@ class Mesh(_Section):
 class Masses(_Section):
     """Lumped masses of the battery (nondimensional)."""
 
-    end_sheave: float = Field(0.055, gt=0, description="mass at the centre of the first and last sheave (S1, S8)")
-    sheave: float = Field(0.0416, gt=0, description="mass at the centre of each of the other six sheaves")
-    hinge_A: float = Field(0.0424, gt=0, description="mass at each hinge A_j")
-    hinge_B: float = Field(0.0585, gt=0, description="mass at each hinge B_k")
-    hinge_C: float = Field(0.0152, gt=0, description="mass at the master hinge C")
+    end_sheave: float = Field(0.055, ge=MIN_MASS, le=MAX_MASS,
+                              description="mass at the centre of the first and last sheave (S1, S8)")
+    sheave: float = Field(0.0416, ge=MIN_MASS, le=MAX_MASS,
+                          description="mass at the centre of each of the other six sheaves")
+    hinge_A: float = Field(0.0424, ge=MIN_MASS, le=MAX_MASS, description="mass at each hinge A_j")
+    hinge_B: float = Field(0.0585, ge=MIN_MASS, le=MAX_MASS, description="mass at each hinge B_k")
+    hinge_C: float = Field(0.0152, ge=MIN_MASS, le=MAX_MASS, description="mass at the master hinge C")
 
 
 class Cable(_Section):
     """Prestressed string (stationary cable segment) and roller contact springs."""
 
     tension: float = Field(0.009, gt=0, description="tensile force T0")
-    mass_per_length: float = Field(0.031, gt=0, description="mass per unit length mu")
+    mass_per_length: float = Field(0.031, ge=MIN_MASS, le=MAX_MASS, description="mass per unit length mu")
     contact_stiffness: float = Field(0.107, gt=0, description="stiffness K of each fictitious roller-cable spring")
 
 
@@ -99,11 +148,15 @@ class Beam(_Section):
 class Cabin(_Section):
     """Vehicle: pendulum with suspension hanging from the grip."""
 
-    mass: float = Field(1.05, gt=0, description="lumped cabin mass m_cab")
-    arm_length: float = Field(1.19, gt=0, description="pendulum arm L_cab")
+    mass: float = Field(1.05, ge=MIN_MASS, le=MAX_MASS, description="lumped cabin mass m_cab")
+    # a far longer arm makes the pendulum's stiffness m g / L_cab vanish against the suspension's (a zero
+    # eigenvalue near L_cab = 1e12), and d_theta ~ L_cab^1.5 overflows near L_cab = 1e200
+    arm_length: float = Field(1.19, gt=0, le=MAX_LENGTH, description="pendulum arm L_cab")
     suspension_stiffness: float = Field(0.074, gt=0, description="suspension stiffness k_b")
-    suspension_damping_ratio: float = Field(0.07, ge=0, lt=1, description="suspension damping ratio zeta_b (fraction)")
-    pendulum_damping_ratio: float = Field(0.08, ge=0, lt=1, description="pendulum damping ratio zeta_theta (fraction)")
+    # an overdamped suspension or pendulum (ratio >= 1) is physical; the bound 10, as for the absorbers'
+    # zeta, only excludes nonsense
+    suspension_damping_ratio: float = Field(0.07, ge=0, lt=10, description="suspension damping ratio zeta_b (fraction)")
+    pendulum_damping_ratio: float = Field(0.08, ge=0, lt=10, description="pendulum damping ratio zeta_theta (fraction)")
     gravity: float = Field(3.8e-4, gt=0, lt=1, description="nondimensional gravity g/(L_b omega_c^2)")
 
 
@@ -114,7 +167,7 @@ class Grip(_Section):
     hc_max: float = Field(0.022, gt=0, description="separation on the grip plateau")
     lc: float = Field(0.431, gt=0, description="grip length")
     lc2: float = Field(0.077, gt=0, description="length of the grip plateau")
-    lc1: float | None = Field(None, gt=0, description="ramp parameter (ramp length lc1/2); default lc - lc2")
+    lc1: float | None = Field(None, ge=MIN_RAMP, description="ramp parameter (ramp length lc1/2); default lc - lc2")
     theta_0: float = Field(5.0, ge=0, lt=45, description="geometric entry angle of the grip wedge (degrees)")
 
     @model_validator(mode="after")
@@ -123,9 +176,12 @@ class Grip(_Section):
             raise ValueError(f"hc_max = {self.hc_max} must exceed hc_min = {self.hc_min}")
         if self.lc2 >= self.lc:
             raise ValueError(f"lc2 = {self.lc2} must be smaller than lc = {self.lc}")
+        if self.lc - self.lc2 < MIN_RAMP:
+            raise ValueError(f"lc - lc2 = {self.lc - self.lc2:.3g} (grip.lc = {self.lc}, grip.lc2 = {self.lc2}) "
+                             f"must be at least {MIN_RAMP:g}: the fall ramp would be a step")
         lc1 = self.ramp_lc1
-        if not 0 < lc1 <= self.lc + self.lc2:
-            raise ValueError(f"lc1 = {lc1} must lie in (0, lc + lc2 = {self.lc + self.lc2}]")
+        if not MIN_RAMP <= lc1 <= self.lc + self.lc2:
+            raise ValueError(f"lc1 = {lc1} must lie in [{MIN_RAMP:g}, lc + lc2 = {self.lc + self.lc2}]")
         return self
 
     @property
@@ -158,12 +214,13 @@ class Damping(_Section):
 class Absorber(_Section):
     """One vibration absorber (Eqs. 6-7): k = (2 pi f)^2 m, d = 4 pi zeta f m."""
 
-    mass: float = Field(gt=0, description="absorber mass m_n")
+    mass: float = Field(ge=MIN_MASS, le=MAX_MASS, description="absorber mass m_n")
     f: float = Field(gt=0, lt=100, description="frequency (cycles per unit time) defining k_n")
     zeta: float = Field(ge=0, lt=10, description="damping ratio (fraction, 0.0103 for 1.03 %) defining d_n")
     xi_k: float = Field(0.0, gt=-1, lt=1, description="stiffness nonlinearity xi_k (0 = linear)")
     xi_d: float = Field(0.0, gt=-1, lt=1, description="damping nonlinearity xi_d (0 = linear)")
-    x: float = Field(0.01, gt=0, lt=100, description="stroke scale x_k = x_d of the exponential laws")
+    # exp(-delta^2 / x^2) divides by x^2, which underflows to zero near x = 1e-160
+    x: float = Field(0.01, ge=MIN_STROKE_SCALE, lt=100, description="stroke scale x_k = x_d of the exponential laws")
 
     @property
     def stiffness(self) -> float:

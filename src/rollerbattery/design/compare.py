@@ -14,17 +14,20 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..figures import figures_of_kind
 from ..parameters import Parameters, load_absorbers
 
 REFERENCE_DESIGNS: tuple[tuple[str, str], ...] = (("uncontrolled", "none"), ("paper_linear", "paper-linear-nonsym"),
                                                   ("paper_nonlinear", "paper-nonlinear"))
 """(label, absorber spec) of the designs always compared."""
 
-FIG_ACCELERATION_POINTS: tuple[str, ...] = ("P1", "P3", "A2", "A3", "B1", "C")
-"""Points of the paper's Figs. 16-18 (acceleration time histories)."""
+FIG_ACCELERATION_POINTS: tuple[str, ...] = tuple(p for f in figures_of_kind("transit_acceleration") for p in f.items)
+"""Points of the paper's Figs. 16-18 (acceleration time histories): P1, P3, A2, A3, B1, C
+(from :data:`rollerbattery.figures.FIGURES`)."""
 
-FIG_CYCLES: dict[str, tuple[str, ...]] = {"fig19": ("A1", "A2", "A3", "A4"), "fig20": ("B1", "B2"), "fig21": ("C",)}
-"""Absorbers of the paper's Figs. 19-21 (force-stroke cycles)."""
+FIG_CYCLES: dict[str, tuple[str, ...]] = {f.slug: f.items for f in figures_of_kind("absorber_cycles")}
+"""Absorbers of the paper's Figs. 19-21 (force-stroke cycles): (A1, A2), (A3, A4), (B1, B2, C), from
+:data:`rollerbattery.figures.FIGURES` (the paper's captions)."""
 
 
 def _label(spec: str, taken: set[str]) -> str:
@@ -113,8 +116,9 @@ def comparison_figures(comparison: dict[str, Any], directory) -> list[str]:
     -------
     list of str
         The files written: per design ``<label>_fig16-18_acceleration.png`` (P1, P3, A2, A3, B1, C),
-        ``<label>_acceleration_all.png`` and ``<label>_fig19_cycles_A.png``, ``..._fig20_cycles_B.png``,
-        ``..._fig21_cycles_C.png``; with no design of ours, the paper's Table 6 design.
+        ``<label>_acceleration_all.png`` and ``<label>_fig19_cycles_A1_A2.png``,
+        ``..._fig20_cycles_A3_A4.png``, ``..._fig21_cycles_B1_B2_C.png`` (the absorbers of the paper's
+        Figs. 19-21); with no design of ours, the paper's Table 6 design.
     """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
@@ -132,7 +136,7 @@ def comparison_figures(comparison: dict[str, Any], directory) -> list[str]:
         r.plot("acceleration", reference=unc, path=path)
         files.append(str(path))
         for fig, names in FIG_CYCLES.items():
-            path = d / f"{lab}_{fig}_cycles_{names[0][0]}.png"
+            path = d / f"{lab}_{fig}_cycles_{'_'.join(names)}.png"
             r.plot("cycles", points=names, path=path)
             files.append(str(path))
     return files

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..figures import frc_figures
 from ..reference import MODAL_TABLES, modal_table
 
-FIGURE_POINTS = {"skew": {"fig10": ("P8", "A4"), "fig11": ("B2", "C")},
-                 "nonsym": {"fig12": ("P4", "A2"), "fig13": ("B1", "C")}}
-"""The points of the paper's Figs. 10-13 for each load case."""
+FIGURE_POINTS: dict[str, dict[str, tuple[str, ...]]] = {
+    load: {f.slug: f.items for f in frc_figures(load)} for load in ("skew", "nonsym")}
+"""The points of the paper's Figs. 10-13 for each load case ({load: {"fig10": ("P8", "A4"), ...}}),
+a view of :data:`rollerbattery.figures.FIGURES`."""
 
 
 def _console(file=None):
@@ -36,8 +38,10 @@ def print_frc_summary(summary: dict[str, Any], file=None) -> None:
     """
     from rich.table import Table
 
+    band = summary.get("band")
+    on = f" on [{band[0]:g}, {band[1]:g}]" if band else ""
     tab = Table(title=f"FRC peaks, load {summary['load']}, absorbers {summary['absorbers']} "
-                      f"(acceleration amplitude; {summary['n_freqs']} frequencies)")
+                      f"(acceleration amplitude; {summary['n_freqs']} frequencies{on})")
     for c in ("point", "f peak", "peak", "f peak unc.", "peak unc.", "ratio"):
         tab.add_column(c, justify="right")
     for p, pk in summary["peaks"].items():
@@ -86,6 +90,9 @@ def print_design(design, paper_tuning: dict | None = None, modes=None, file=None
         tab.add_row(*row)
     con.print(tab)
     name = "Lambda (Eq. 8)" if design.kind == "area" and design.load else f"objective ({design.kind})"
+    band = getattr(design, "band", None)
+    if band is not None:
+        name += f" on [{band[0]:g}, {band[1]:g}] ({band[2]} frequencies)"
     con.print(f"{name}: ours {_fmt(design.objective)}"
               + (f", paper's Table 3 design in our model {_fmt(design.objective_paper)}"
                  if design.objective_paper is not None else "")

@@ -129,7 +129,17 @@ def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[flo
 
 
 def default_aggregate(n_speeds: int) -> str:
-    """``mean`` for one design speed (the aggregate is then Gamma itself), ``max-ratio`` for several."""
+    """``mean`` for one design speed (the aggregate is then Gamma itself), ``max-ratio`` for several.
+
+    Parameters
+    ----------
+    n_speeds : int
+        Number of design speeds.
+
+    Returns
+    -------
+    str
+    """
     return "mean" if n_speeds <= 1 else MULTI_SPEED_AGGREGATE
 
 
@@ -633,7 +643,17 @@ class NonlinearDesign:
         return float(aggregate_gamma(np.asarray(self.gamma_by_speed[key]), self.aggregate, self.weights, ref))
 
     def ratio_by_speed(self, key: str = "ours") -> tuple[float, ...]:
-        """Gamma / Gamma_uncontrolled of a design at each design speed (default solver)."""
+        """Gamma / Gamma_uncontrolled of a design at each design speed (default solver).
+
+        Parameters
+        ----------
+        key : str
+            A key of :attr:`gamma_by_speed` (``ours``, ``uncontrolled``, ``paper_nonlinear``, ...).
+
+        Returns
+        -------
+        tuple of float
+        """
         return tuple(float(g / g0) for g, g0 in zip(self.gamma_by_speed[key], self.gamma_by_speed["uncontrolled"]))
 
     @property

@@ -5,8 +5,13 @@ of the fifteen output points,
 
     Lambda = sum_{points} integral_{f_min}^{f_max} |a_point(f)| df,
 
-with |a| = omega^2 sqrt(|X_e1|^2 + |X_e2|^2), the integral over the frequency f (cycles per unit
-nondimensional time) by the trapezoid rule on the FRC grid (default 0.02..0.40, 1001 points).
+with |a| = omega^2 sqrt(|X_e1|^2 + |X_e2|^2), the Euclidean norm of the point's complex acceleration
+amplitude (A_e1, A_e2) (MODEL_NOTES section 5 item 21). For a(t) = Re(A e^{i omega t}) it is
+sqrt(2) times the RMS of |a(t)| over a cycle; it equals max_t |a(t)| when the two components are in
+phase and exceeds it otherwise (by up to sqrt(2)). The integral over the frequency f (cycles per unit
+nondimensional time) is the trapezoid rule on the FRC grid: the band [f0, f1] (default
+:data:`~rollerbattery.linear.band.DEFAULT_BAND`, 0.02..0.40, 1001 points; ``band`` / ``n_freqs`` of
+:class:`LinearAbsorberProblem`, ``--band`` of the ``frc`` and ``design-linear`` commands).
 :func:`frc_objective` evaluates it (and a peak and an H2-like variant) on an
 :class:`~rollerbattery.linear.frc.FRCResult`; :class:`LinearAbsorberProblem` evaluates it for
 many absorber tunings x = [f_A1, zeta_A1, ..., f_C, zeta_C] without rebuilding the model.
@@ -19,8 +24,8 @@ from typing import Sequence
 
 import numpy as np
 
-from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, _check_freqs, _check_quantity, frequency_response,
-                          output_matrix, roller_load)
+from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, _check_quantity, frequency_response, output_matrix,
+                          resolve_freqs, roller_load)
 from ..model.system import POINTS, LinearSystem, System
 from ..parameters import ABSORBER_NAMES, TABLE2_MASSES, Absorber, Parameters
 
@@ -130,11 +135,20 @@ class LinearAbsorberProblem:
         Objective (see :func:`frc_objective`).
     quantity : {"acceleration", "velocity", "displacement"}
     freqs : array_like, optional
-        Frequency grid, cycles per unit time (default 0.02..0.40, 1001 points).
+        Explicit frequency grid, cycles per unit time (exclusive with ``band`` / ``n_freqs``).
     points : sequence of str, optional
         Output points of the objective (default the fifteen :data:`POINTS`).
     F : float
         Force scale of a named load (default 4.14e-7).
+    band : (float, float), optional
+        Band (f0, f1) of Eq. 8, 0 < f0 < f1, cycles per unit time (default 0.02..0.40).
+    n_freqs : int, optional
+        Points of the uniform grid on ``band``, 2..200000 (default 1001).
+
+    Raises
+    ------
+    FrequencyBandError
+        For a bad band or count (see :func:`~rollerbattery.linear.frc.resolve_freqs`).
 
     Attributes
     ----------
@@ -142,13 +156,16 @@ class LinearAbsorberProblem:
     masses : ndarray, shape (n_absorbers,)
     dofs : tuple of str
         DOFs of the controlled linearization (n = 30 + n_absorbers for the default mesh).
+    freqs : ndarray, shape (n_freqs,)
+        The grid of the objective (its first and last entries are the band f0, f1).
     n_params : int
         2 n_absorbers; x = [f_1, zeta_1, f_2, zeta_2, ...] (zeta as a fraction).
     """
 
     def __init__(self, params: Parameters, load="skew", absorbers: Sequence[str] = ABSORBER_NAMES,
                  kind: str = "area", quantity: str = "acceleration", freqs=None,
-                 points: Sequence[str] | None = None, F: float = DEFAULT_FORCE) -> None:
+                 points: Sequence[str] | None = None, F: float = DEFAULT_FORCE, *, band=None,
+                 n_freqs: int | None = None) -> None:
         self.kind = _check_kind(kind)
         self.quantity = quantity
         self._p = _check_quantity(quantity)
@@ -161,7 +178,7 @@ class LinearAbsorberProblem:
         self.params = params
         self.masses = np.array([params.absorbers[a].mass if a in params.absorbers else TABLE2_MASSES[a]
                                 for a in absorbers])
-        self.freqs = _check_freqs(freqs)
+        self.freqs = resolve_freqs(freqs, band, n_freqs)
         self.omega = 2 * np.pi * self.freqs
         self.points = POINTS if points is None else ((points,) if isinstance(points, str) else tuple(points))
         self._F = F

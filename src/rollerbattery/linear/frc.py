@@ -21,6 +21,10 @@ The outputs are the displacement of named points (two components e1, e2, from
 ``LinearSystem.point_jacobians``) or of single DOFs. Amplitudes of velocity and acceleration
 follow from ``(i omega)^p X``; the amplitude of a point is the Euclidean norm over its two
 components, ``sqrt(|X_e1|^2 + |X_e2|^2)``.
+
+The frequency grid is explicit (``freqs``) or uniform on a band (``band`` = (f0, f1), ``n_freqs``),
+by default 1001 points on (0.02, 0.40) (:mod:`rollerbattery.linear.band`, whose names are re-exported
+here).
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..model.system import POINTS, LinearSystem
+from .band import (DEFAULT_BAND, DEFAULT_N_FREQS, MAX_N_FREQS, FrequencyBandError, check_band,  # noqa: F401
+                   check_n_freqs, frequency_grid, parse_band)  # re-exported: the band belongs to the FRCs
 
 DEFAULT_FORCE = 4.14e-7
 """Nondimensional amplitude F of the roller forces (the paper's linear design stage)."""
@@ -46,9 +52,39 @@ METHODS: tuple[str, ...] = ("modal", "direct")
 COMPONENTS: tuple[str, str] = ("e1", "e2")
 
 
+def resolve_freqs(freqs=None, band=None, n_freqs: int | None = None) -> np.ndarray:
+    """The frequency grid of an explicit ``freqs`` or of ``band`` / ``n_freqs`` (not both).
+
+    Parameters
+    ----------
+    freqs : array_like, shape (n_freqs,), optional
+        An explicit grid (finite, non-negative), cycles per unit time.
+    band : (float, float), optional
+        Band of a uniform grid, see :func:`frequency_grid`.
+    n_freqs : int, optional
+        Points of the uniform grid, see :func:`frequency_grid`.
+
+    Returns
+    -------
+    ndarray, shape (n_freqs,)
+        ``freqs`` if given, else :func:`frequency_grid` (the default grid when all are None).
+
+    Raises
+    ------
+    FrequencyBandError
+        If ``freqs`` is given together with ``band`` or ``n_freqs``, or for a bad band / count.
+    """
+    if freqs is not None:
+        if band is not None or n_freqs is not None:
+            raise FrequencyBandError("band" if band is not None else "n_freqs", band if band is not None else n_freqs,
+                                     "give either freqs or band/n_freqs, not both")
+        return _check_freqs(freqs)
+    return frequency_grid(band, n_freqs)
+
+
 def default_freqs() -> np.ndarray:
     """The default frequency grid: 1001 points from 0.02 to 0.40 cycles per unit time."""
-    return np.linspace(0.02, 0.40, 1001)
+    return frequency_grid()
 
 
 def _check_quantity(quantity: str) -> int:
@@ -457,7 +493,7 @@ class FRCResult:
         -------
         matplotlib.figure.Figure
         """
-        from ..plotting_frc import plot_frc
+        from .plotting import plot_frc
 
         return plot_frc(self, points=points, reference=reference, path=path, quantity=quantity)
 
@@ -481,7 +517,7 @@ def read_netcdf(path) -> FRCResult:
 
 
 def battery_frcs(params, absorbers, load: str | Sequence[float] | np.ndarray = "skew", freqs=None,
-                 F: float = DEFAULT_FORCE) -> tuple[FRCResult, FRCResult]:
+                 F: float = DEFAULT_FORCE, *, band=None, n_freqs: int | None = None) -> tuple[FRCResult, FRCResult]:
     """FRCs of the battery with and without absorbers under the same roller forces (Figs. 10-13).
 
     Parameters
@@ -494,19 +530,31 @@ def battery_frcs(params, absorbers, load: str | Sequence[float] | np.ndarray = "
     load : {"skew", "nonsym"} or array_like, shape (8,)
         Roller-force distribution (see :func:`roller_amplitudes`).
     freqs : array_like, shape (n_freqs,), optional
-        Frequencies, cycles per unit time (default :func:`default_freqs`).
+        Explicit frequencies, cycles per unit time (exclusive with ``band`` / ``n_freqs``).
     F : float
         Force scale of a named load.
+    band : (float, float), optional
+        Band (f0, f1) of a uniform grid, 0 < f0 < f1, cycles per unit time (default
+        :data:`DEFAULT_BAND`, 0.02..0.40): the band of Lambda (Eq. 8) when the results are handed to
+        :func:`~rollerbattery.design.objectives.frc_objective`.
+    n_freqs : int, optional
+        Points of that grid, 2..200000 (default :data:`DEFAULT_N_FREQS`, 1001).
 
     Returns
     -------
     (FRCResult, FRCResult)
         Controlled and uncontrolled responses at the fifteen points.
+
+    Raises
+    ------
+    FrequencyBandError
+        For a bad band or count, or ``freqs`` given with ``band`` / ``n_freqs``.
     """
     from ..model.system import System
 
+    f = resolve_freqs(freqs, band, n_freqs)
     results = []
     for table in (absorbers, None):
         lin = System(params.with_absorbers(table)).linearize()
-        results.append(frequency_response(lin, roller_load(lin, load, F), freqs))
+        results.append(frequency_response(lin, roller_load(lin, load, F), f))
     return results[0], results[1]

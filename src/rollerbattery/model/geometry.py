@@ -11,6 +11,10 @@ import numpy as np
 
 ROLLERS: tuple[str, ...] = tuple(f"P{i}" for i in range(1, 9))
 
+MIN_ELEMENT_FRACTION = 1e-12
+"""Shortest cable element, as a fraction of the cable length: a string element's stiffness T/h and
+mass mu h stay within floating point of the others (shorter elements round to zero length)."""
+
 
 def roller_abscissae(geometry) -> np.ndarray:
     """Abscissae (e1) of the sheave centres S1..S8 in the reference configuration, shape (8,).
@@ -42,13 +46,16 @@ def cable_nodes(geometry, mesh) -> np.ndarray:
     Raises
     ------
     ValueError
-        When explicit ``mesh.nodes`` do not contain every roller abscissa, or the rollers are
-        not strictly ordered (balancer lengths that make sheaves overlap).
+        When explicit ``mesh.nodes`` do not contain every roller abscissa, the rollers are
+        not strictly ordered (balancer lengths that make sheaves overlap), or a cable element is
+        shorter than :data:`MIN_ELEMENT_FRACTION` of the cable.
     """
     xr = roller_abscissae(geometry)
     if np.any(np.diff(xr) <= 0):
+        g = geometry
         raise ValueError(
-            "geometry: semi_length_stage1/2/3 put the sheaves out of order "
+            f"geometry.semi_length_stage1 = {g.semi_length_stage1!r}, semi_length_stage2 = {g.semi_length_stage2!r}, "
+            f"semi_length_stage3 = {g.semi_length_stage3!r} put the sheaves out of order "
             f"(abscissae {np.round(xr, 4).tolist()}); need a1 > a2 + a3 and a2 > a3"
         )
     x_left = xr[0] - geometry.left_span
@@ -66,12 +73,22 @@ def cable_nodes(geometry, mesh) -> np.ndarray:
                     f"mesh.nodes: no node under roller {name} at x = {x:.6g} (allowed: node lists that contain "
                     f"every roller abscissa {np.round(xr, 6).tolist()})"
                 )
-        return nodes
-    parts = [np.linspace(x_left, xr[0], mesh.left_span_elements + 1)[:-1]]
-    for a, b in zip(xr[:-1], xr[1:]):
-        parts.append(np.linspace(a, b, mesh.elements_per_pitch + 1)[:-1])
-    parts.append(np.linspace(xr[-1], x_right, mesh.right_span_elements + 1))
-    return np.concatenate(parts)
+    else:
+        parts = [np.linspace(x_left, xr[0], mesh.left_span_elements + 1)[:-1]]
+        for a, b in zip(xr[:-1], xr[1:]):
+            parts.append(np.linspace(a, b, mesh.elements_per_pitch + 1)[:-1])
+        parts.append(np.linspace(xr[-1], x_right, mesh.right_span_elements + 1))
+        nodes = np.concatenate(parts)
+    h = np.diff(nodes)
+    if not h.min() > MIN_ELEMENT_FRACTION * (nodes[-1] - nodes[0]):
+        k = int(np.argmin(h))
+        raise ValueError(
+            f"mesh: cable element {k + 1} (x = {nodes[k]:.6g} to {nodes[k + 1]:.6g}) is {h[k]:.3g} long, not more "
+            f"than {MIN_ELEMENT_FRACTION:g} of the cable length {nodes[-1] - nodes[0]:.6g}; lengthen "
+            f"geometry.left_span / right_span or the sheave pitches (geometry.semi_length_stage1/2/3), or use "
+            f"fewer elements (mesh.left_span_elements, elements_per_pitch, right_span_elements, nodes)"
+        )
+    return nodes
 
 
 def roller_nodes(geometry, mesh) -> np.ndarray:

@@ -205,6 +205,12 @@ class TransitEquations:
 
         At q = q' = 0 the contact springs are the only loaded elements and their force is linear
         in h, so this is exact; the exponential integrator integrates G_h h(t) analytically.
+
+        The unloaded model must be at rest there. The cabin's weight m g and the suspension's preload
+        k_b b0 cancel only to rounding, and that residual, divided by a small mass (a light cabin, a
+        short cable element), can be a large acceleration; it is accepted when a static displacement
+        below 1e-10 of the model's length scale 1 + L_cab + b0 would explain it (row sums of
+        |d q''/d q|), which no inconsistent reference state (an error of order b0 or g) meets.
         """
         n = self.system.n
         t = 0.5 * (self.node_times[0] + self.node_times[1])
@@ -217,8 +223,17 @@ class TransitEquations:
             if k:
                 work[0][k - 1] = 1.0
             self._gen.accel_given_h(t, 0, q0, q0, cols[k], self.data, work)
+        if not np.isfinite(cols).all():
+            raise ValueError("the accelerations at rest are not finite: the parameters are beyond what the model "
+                             "can evaluate in floating point")
         if np.abs(cols[0]).max() > 1e-14:
-            raise RuntimeError("the unloaded model is not at rest: reference state inconsistent")
+            cab = self.system.params.cabin
+            scale = 1.0 + cab.arm_length + cab.mass * cab.gravity / cab.suspension_stiffness
+            J = np.zeros((n, 2 * n))
+            self._gen.transit_jacobian(t, 0, 1e-7, self.data, self.work(), J)
+            tol = 1e-14 + 1e-10 * scale * np.abs(J[:, :n]).sum(axis=1)
+            if not np.all(np.abs(cols[0]) <= tol):
+                raise RuntimeError("the unloaded model is not at rest: reference state inconsistent")
         G = cols[1:].T.copy()
         return G
 

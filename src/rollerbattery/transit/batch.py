@@ -2,9 +2,10 @@
 
 A :class:`TransitBatch` prepares the model, the speed, the solver and the exponential operators
 once; :meth:`TransitBatch.evaluate` then integrates a whole population of absorber tunings in
-parallel threads (numba ``prange``; ``threads`` caps them) and returns per-member Gamma, Mean
+parallel threads (a thread pool over a compiled member kernel that releases the GIL; ``threads``
+caps them) and returns per-member Gamma, Mean
 and Max(|a|) of the 15 points, a status code and a message. A member that diverges or whose
-step size collapses is reported in its status, never raised, and its Gamma is NaN.
+step size collapses is reported in its status, never raised, and its Gamma, Mean and Max are NaN.
 
 A design is a row of five numbers per tuned absorber, in the order of :data:`DESIGN_FIELDS`
 (f, zeta, xi_k, xi_d, x), the absorbers in the order of ``TransitBatch.absorbers``; the masses
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..model.elements import BATTERY_PARAMS
 from ..model.system import POINTS
-from ..parameters import Absorber, Parameters
+from ..parameters import MIN_STROKE_SCALE, Absorber, Parameters
 from .integrator import STATUS, compiled
 from .operators import ModalOperators
 from .result import GAMMA_POINTS
@@ -39,7 +40,8 @@ STATUS_INVALID = 4
 """Status of a member whose parameters are outside their allowed ranges (not integrated)."""
 
 _RANGES = {"f": (0.0, 100.0, False), "zeta": (0.0, 10.0, True), "xi_k": (-1.0, 1.0, False),
-           "xi_d": (-1.0, 1.0, False), "x": (0.0, 100.0, False)}
+           "xi_d": (-1.0, 1.0, False), "x": (MIN_STROKE_SCALE, 100.0, True)}
+"""(low, high, low included) of each design field, as the fields of :class:`~rollerbattery.parameters.Absorber`."""
 
 
 @dataclass
@@ -51,7 +53,7 @@ class BatchResult:
     gamma : ndarray, shape (N,)
         Eq. 9 (NaN for a failed member).
     mean, max : ndarray, shape (N, 15)
-        Mean(|a|) and Max(|a|) of P1..P8, A1..A4, B1, B2, C.
+        Mean(|a|) and Max(|a|) of P1..P8, A1..A4, B1, B2, C (NaN for a failed member, as Gamma).
     status : ndarray of int, shape (N,)
         0 success; 1-3 integrator failures (:data:`~rollerbattery.transit.integrator.STATUS`);
         4 parameters out of range.
@@ -73,12 +75,15 @@ class BatchResult:
     points: tuple[str, ...] = field(default=POINTS)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data form (lists), JSON-ready."""
-        return {"gamma": [None if not math.isfinite(g) else float(g) for g in self.gamma],
+        """Plain-data form (lists), JSON-ready: the NaN of a failed member becomes ``None``."""
+        def num(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {"gamma": [num(g) for g in self.gamma],
                 "status": self.status.tolist(), "messages": list(self.messages), "nfev": self.nfev.tolist(),
                 "wall_s": self.wall_s, "points": list(self.points),
-                "max": np.where(np.isfinite(self.max), self.max, np.nan).tolist(),
-                "mean": np.where(np.isfinite(self.mean), self.mean, np.nan).tolist()}
+                "max": [[num(x) for x in row] for row in self.max],
+                "mean": [[num(x) for x in row] for row in self.mean]}
 
 
 class TransitBatch:
@@ -238,7 +243,11 @@ class TransitBatch:
                     self._gmask, *prep._arrays)
 
             def one(i: int) -> None:
-                g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i])
+                try:
+                    g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i])
+                except ZeroDivisionError:  # the compiled model divided by zero: a diverged member
+                    g[i], st[i], tr[i] = np.nan, 3, np.nan
+                    mean[i], mx[i] = np.nan, np.nan
 
             n_threads = (os.cpu_count() or 1) if threads is None else max(1, int(threads))
             if n_threads == 1 or Nv == 1:

@@ -14,8 +14,10 @@ from types import ModuleType
 
 from ..model.derive import generated, import_cached_module
 
-STATUS = {0: "success", 1: "too many steps", 2: "step-size collapse", 3: "diverged (non-finite or beyond ymax)"}
-"""Status codes of the integrator."""
+STATUS = {0: "success", 1: "too many steps", 2: "step-size collapse", 3: "diverged (non-finite or beyond ymax)",
+          5: "no exponential operators"}
+"""Status codes of the integrator (5: :func:`~rollerbattery.transit.simulate.simulate_transit` could not build
+the ``etd4`` operators and did not integrate; 4 is the batch's out-of-range member)."""
 
 _MODULE: ModuleType | None = None
 

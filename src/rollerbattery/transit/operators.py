@@ -10,11 +10,12 @@ whole population of absorber designs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ModalOperators", "element_operators"]
+__all__ = ["COND_MAX", "ModalOperators", "OperatorError", "element_operators"]
 
 
 @dataclass(frozen=True)
@@ -26,15 +27,17 @@ class ModalOperators:
     subdivisions : int
         Operators per cable element (operator ``e * subdivisions + j``: sub-interval j of e).
     lam : ndarray, complex, shape (n_operators, p)
-        One eigenvalue per conjugate pair (Im > 0) and every real eigenvalue.
+        One eigenvalue per conjugate pair (Im > 0) and every real eigenvalue; operators with fewer
+        entries (more conjugate pairs) are padded with inert entries (lam = -1, weight 0, zero rows).
     VrT, ViT : ndarray, shape (n_operators, p, 2n)
         Real and imaginary parts of the matching right eigenvectors (transposed: one per row).
     Wr, Wi : ndarray, shape (n_operators, p, 2n)
         Real and imaginary parts of the matching rows of V^-1.
     J : ndarray, shape (n_operators, n, 2n)
-        Acceleration rows of A_e.
+        Acceleration rows of A_e (the linearization, or the nearby matrix that replaced it; see
+        :func:`element_operators`).
     wgt : ndarray, shape (n_operators, p)
-        2 for a conjugate pair, 1 for a real eigenvalue.
+        2 for a conjugate pair, 1 for a real eigenvalue, 0 for padding.
     cond : ndarray, shape (n_operators,)
         Condition numbers of the eigenvector matrices.
     Gh : ndarray, shape (n, 8)
@@ -91,8 +94,86 @@ class ModalOperators:
         return self.J.shape[1]
 
 
+COND_MAX = 1e10
+"""Largest condition number of an operator's eigenvector matrix V that the integrator accepts.
+
+The integrator changes coordinates, z = W y and y = V z, at every stage; rounding in these products is
+about cond(V) times the unit roundoff relative to |y|, so 1e10 keeps it near 2e-6 of the state,
+three orders of magnitude below the default rtol, and unseen by the error estimate.
+"""
+
+_REGULARIZATION = (1e-6, 1e-4, 1e-2)
+"""Relative changes of the damping columns tried when V is too ill-conditioned (see :func:`element_operators`)."""
+
+
+class OperatorError(ValueError):
+    """The linearization at rest cannot give exponential operators (not finite, a zero eigenvalue, or
+    eigenvectors too ill-conditioned)."""
+
+
+def _diagonalize(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Eigen-decomposition A = V diag(lam) W, reduced to one eigenvalue per conjugate pair.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, m)
+        Real matrix.
+
+    Returns
+    -------
+    lam : ndarray, complex, shape (p,)
+        The eigenvalues with Im > 0, then the real ones (Im = 0 exactly, as LAPACK returns them
+        for a real matrix; a pair with a tiny imaginary part stays a pair).
+    V : ndarray, complex, shape (m, p)
+        Matching right eigenvectors (real for the real eigenvalues).
+    W : ndarray, complex, shape (p, m)
+        Matching rows of V^-1.
+    cond : float
+        Condition number of the full eigenvector matrix (inf when it is singular).
+    """
+    m = A.shape[0]
+    try:
+        lam, V = np.linalg.eig(A)
+    except np.linalg.LinAlgError as exc:
+        raise OperatorError(f"the eigenvalue solver failed: {exc}") from None
+    cond = float(np.linalg.cond(V))
+    if not cond <= 1e15:  # numerically singular: no inverse worth computing
+        return lam, V, V.T, math.inf
+    W = np.linalg.inv(V)
+    pair = np.nonzero(lam.imag > 0)[0]
+    real = np.nonzero(lam.imag == 0)[0]
+    if 2 * len(pair) + len(real) != m:  # pragma: no cover - LAPACK returns exact conjugate pairs
+        raise OperatorError("eigenvalues do not pair into conjugates")
+    sel = np.concatenate([pair, real])
+    Vs, Ws = V[:, sel], W[sel]
+    lam_s = lam[sel].copy()
+    lam_s[len(pair):] = lam_s[len(pair):].real
+    # real eigenvalues: real eigenvectors (fix the arbitrary complex phase)
+    for k in range(len(pair), len(sel)):
+        ph = Vs[np.argmax(np.abs(Vs[:, k])), k]
+        ph = ph / abs(ph)
+        Vs[:, k] = (Vs[:, k] / ph).real
+        Ws[k] = (Ws[k] * ph).real
+    return lam_s, Vs, Ws, cond
+
+
 def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> ModalOperators:
     """Linearize the transit equations at rest on every cable element and diagonalize.
+
+    An overdamped mode gives two real eigenvalues in place of a conjugate pair, and the number of
+    them may change from element to element (the hanger's attachment moves); every operator is padded
+    to the same length p with inert entries (eigenvalue -1, weight 0, zero eigenvector rows): their
+    modal coordinates start at zero, are driven by zero rows of W and enter y with weight 0, so they
+    contribute exactly nothing, and their eigenvalue is nonzero because the integrator divides by it.
+
+    Nearly equal eigenvalues (a critically damped mode) make the eigenvector matrix V ill-conditioned;
+    for a double eigenvalue rounding keeps cond(V) near 1/sqrt(machine epsilon), about 1e8 (1.3e7 at the
+    critical suspension damping of the default battery), within :data:`COND_MAX`, and the transit stays
+    accurate. Beyond it (a triple eigenvalue, exactly equal modes) the operator is replaced by a nearby
+    one whose damping column j is scaled by 1 + s (1 + j / (n - 1)), s the first of ``_REGULARIZATION``
+    that brings cond(V) below :data:`COND_MAX`: the integrator is consistent with any linear operator
+    whose acceleration rows the remainder also uses (docs/model.md, "Equations and integrator"), so the
+    difference only moves into the remainder.
 
     Parameters
     ----------
@@ -109,6 +190,12 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     -------
     ModalOperators
         Operator ``e * subdivisions + j`` belongs to sub-interval j of element e.
+
+    Raises
+    ------
+    OperatorError
+        A linearization cannot be evaluated, is not finite, has a zero eigenvalue, or no scaling makes its
+        eigenvector matrix well conditioned.
     """
     n = equations.system.n
     m = 2 * n
@@ -122,38 +209,52 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     items = [(e, nt[e] + (j + 0.5) * (nt[e + 1] - nt[e]) / subdivisions) for e in range(ne) for j in range(subdivisions)]
     for e, t in items:
         J = np.zeros((n, m))
-        gen.transit_jacobian(t, e, eps, equations.data, work, J)
+        try:
+            gen.transit_jacobian(t, e, eps, equations.data, work, J)
+        except ZeroDivisionError:  # e.g. a mass matrix singular in floating point
+            raise OperatorError(f"cable element {e}: the model cannot be evaluated at rest "
+                                f"(division by zero)") from None
+        if not np.isfinite(J).all():
+            raise OperatorError(f"cable element {e}: the linearization at rest is not finite")
         A = np.zeros((m, m))
         A[:n, n:] = np.eye(n)
         A[n:] = J
-        lam, V = np.linalg.eig(A)
-        W = np.linalg.inv(V)
-        tol = 1e-9 * max(1.0, np.abs(lam).max())
-        keep = np.nonzero(lam.imag > tol)[0]
-        real = np.nonzero(np.abs(lam.imag) <= tol)[0]
-        if 2 * len(keep) + len(real) != m:
-            raise RuntimeError(f"element {e}: eigenvalues do not pair into conjugates")
-        sel = np.concatenate([keep, real])
-        wgt = np.concatenate([np.full(len(keep), 2.0), np.ones(len(real))])
-        Vs, Ws = V[:, sel], W[sel]
-        lam_s = lam[sel].copy()
-        lam_s[len(keep):] = lam_s[len(keep):].real
-        # real eigenvalues: real eigenvectors (fix the arbitrary complex phase)
-        for k in range(len(keep), len(sel)):
-            ph = Vs[np.argmax(np.abs(Vs[:, k])), k]
-            ph = ph / abs(ph)
-            Vs[:, k] = (Vs[:, k] / ph).real
-            Ws[k] = (Ws[k] * ph).real
+        lam_s, Vs, Ws, cond = _diagonalize(A)
+        J0 = J
+        for s in _REGULARIZATION:
+            if cond <= COND_MAX:
+                break
+            J = J0.copy()
+            J[:, n:] *= 1.0 + s * np.linspace(1.0, 2.0, n)  # unequal factors also split equal DOF groups
+            A[n:] = J
+            lam_s, Vs, Ws, cond = _diagonalize(A)
+        if not cond <= COND_MAX:
+            raise OperatorError(f"cable element {e}: the eigenvectors of the linearization at rest are too "
+                                f"ill-conditioned (condition number {cond:.3g} > {COND_MAX:g}: nearly equal "
+                                f"eigenvalues, or DOFs of very different scales)")
+        if np.any(lam_s == 0):  # the integrator divides by every eigenvalue
+            raise OperatorError(f"cable element {e}: the linearization at rest has a zero eigenvalue "
+                                f"(a mode without stiffness in floating point)")
+        npair = int(np.count_nonzero(lam_s.imag > 0))
         lams.append(lam_s)
         Vrs.append(np.ascontiguousarray(Vs.real.T))
         Vis.append(np.ascontiguousarray(Vs.imag.T))
         Wrs.append(np.ascontiguousarray(Ws.real))
         Wis.append(np.ascontiguousarray(Ws.imag))
         Js.append(J)
-        wgts.append(wgt)
-        conds.append(np.linalg.cond(V))
-    p = {len(x) for x in lams}
-    if len(p) != 1:
-        raise RuntimeError("elements differ in the number of real eigenvalues; cannot stack operators")
+        wgts.append(np.concatenate([np.full(npair, 2.0), np.ones(len(lam_s) - npair)]))
+        conds.append(cond)
+    p = max(len(x) for x in lams)
+    for k in range(len(lams)):
+        pad = p - len(lams[k])
+        if pad:
+            lams[k] = np.concatenate([lams[k], np.full(pad, -1.0 + 0.0j)])
+            wgts[k] = np.concatenate([wgts[k], np.zeros(pad)])
+            for arrs in (Vrs, Vis, Wrs, Wis):
+                arrs[k] = np.concatenate([arrs[k], np.zeros((pad, m))])
+    try:
+        Gh = equations.grip_influence()
+    except ValueError as exc:  # not finite at rest
+        raise OperatorError(str(exc)) from None
     return ModalOperators(subdivisions, np.array(lams), np.array(Vrs), np.array(Vis), np.array(Wrs), np.array(Wis),
-                          np.array(Js), np.array(wgts), np.array(conds), equations.grip_influence())
+                          np.array(Js), np.array(wgts), np.array(conds), Gh)

@@ -5,6 +5,7 @@ Only drawing: every number comes from a :class:`~rollerbattery.transit.result.Tr
 
 from __future__ import annotations
 
+from ..graphics import pyplot
 from ..model.system import POINTS
 
 
@@ -28,11 +29,7 @@ def plot_transit(result, kind: str = "acceleration", points=None, reference=None
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    plt = pyplot(agg=path is not None)
 
     if kind == "acceleration":
         names = list(points) if points is not None else list(POINTS)
@@ -95,8 +92,9 @@ def plot_grip(grip, path=None, n: int = 4000):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
     import numpy as np
+
+    plt = pyplot(agg=path is not None)
 
     t = np.linspace(0.0, grip.duration, n)
     h = grip(t)[0]

@@ -79,9 +79,9 @@ class TransitResult:
     h : ndarray, shape (n_samples, 8)
         Grip separations h_i(t) (Eqs. 1-2).
     mean, max : ndarray, shape (15,)
-        Mean(|a|) and Max(|a|) per point (Tables 7-8).
+        Mean(|a|) and Max(|a|) per point (Tables 7-8); NaN when the integration failed.
     gamma : float
-        Eq. 9.
+        Eq. 9; NaN when the integration failed.
     status : int
         0 for success (see :data:`rollerbattery.transit.integrator.STATUS`).
     message : str
@@ -117,8 +117,12 @@ class TransitResult:
 
     @classmethod
     def from_samples(cls, prep: Prepared, y: np.ndarray, a: np.ndarray, status: int, t_reached: float,
-                     counts: dict, timing: dict | None = None) -> "TransitResult":
+                     counts: dict, timing: dict | None = None, message: str | None = None) -> "TransitResult":
         """Assemble the result from the integrator's samples.
+
+        A failed integration (``status != 0``) keeps its time histories up to ``t_reached`` (NaN beyond),
+        but Mean, Max and Gamma are NaN: they are statistics of the whole window, and a part of it
+        would understate them.
 
         Parameters
         ----------
@@ -134,6 +138,8 @@ class TransitResult:
             Work counts.
         timing : dict, optional
             Wall times.
+        message : str, optional
+            Status message (default: from ``status`` and ``t_reached``).
         """
         eq = prep.equations
         sysm = eq.system
@@ -142,12 +148,10 @@ class TransitResult:
         acc = point_accelerations(prep, y, a)
         amag = np.linalg.norm(acc, axis=-1)
         ok = np.isfinite(amag).all(axis=1)
-        if ok.any():
+        if status == 0 and ok.any():
             mean, mx, gamma = metrics(t[ok], amag[ok])
         else:
-            mean = mx = np.full(len(POINTS), np.nan)
-            gamma = float("nan")
-        if status != 0:
+            mean, mx = np.full(len(POINTS), np.nan), np.full(len(POINTS), np.nan)
             gamma = float("nan")
         gen = eq._gen
         forces = np.empty((len(t), len(gen.BATTERY_FORCES)))
@@ -163,8 +167,8 @@ class TransitResult:
         s = prep.solver
         return cls(time=t, acceleration=acc, q=y[:, :n].copy(), dofs=sysm.dofs, absorbers=ab, stroke=stroke,
                    spring_force=spring, damper_force=damper, theta_cab=th, b=bb, h=h, mean=mean, max=mx,
-                   gamma=gamma, status=status, message=status_message(status, t_reached), speed=float(eq.speed),
-                   counts=counts, timing=timing or {},
+                   gamma=gamma, status=status, message=message or status_message(status, t_reached),
+                   speed=float(eq.speed), counts=counts, timing=timing or {},
                    solver={"method": s.method, "rtol": s.rtol, "atol": s.atol, "sample_rate": s.sample_rate,
                            "max_step": s.max_step, "subdivisions": s.subdivisions})
 
@@ -180,12 +184,13 @@ class TransitResult:
         return np.linalg.norm(self.acceleration, axis=-1)
 
     def table(self) -> dict[str, dict[str, float]]:
-        """{point: {"mean": Mean(|a|), "max": Max(|a|)}} for the 15 points."""
+        """{point: {"mean": Mean(|a|), "max": Max(|a|)}} for the 15 points (NaN after a failure)."""
         return {p: {"mean": float(self.mean[k]), "max": float(self.max[k])} for k, p in enumerate(POINTS)}
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data summary (no time histories), JSON-ready."""
-        return {"points": self.table(), "gamma": self.gamma, "status": self.status, "message": self.message,
+        """Plain-data summary (no time histories), JSON-ready: NaN (a failed transit) becomes ``None``."""
+        points = {p: {k: _finite_or_none(v) for k, v in row.items()} for p, row in self.table().items()}
+        return {"points": points, "gamma": _finite_or_none(self.gamma), "status": self.status, "message": self.message,
                 "speed": self.speed, "absorbers": list(self.absorbers), "counts": self.counts,
                 "timing": self.timing, "solver": self.solver}
 
@@ -250,6 +255,11 @@ class TransitResult:
         from .plotting import plot_transit
 
         return plot_transit(self, kind, points, reference, path)
+
+
+def _finite_or_none(x: float) -> float | None:
+    """``x`` as a float, ``None`` when it is not finite (JSON has no NaN)."""
+    return float(x) if np.isfinite(x) else None
 
 
 def _cabin_coordinates(eq, t: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

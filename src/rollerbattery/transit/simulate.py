@@ -8,7 +8,8 @@ Solvers (all compiled, all stepping exactly to the node passages of the grip and
 boundaries of Eqs. 1-2 under each roller):
 
 * ``"etd4"`` (default): exponential Runge-Kutta (ETDRK4) on y' = A y + N(t, y), with A the
-  linearization at rest on each quarter of a cable element (:mod:`.operators`); the linear
+  linearization at rest on each sub-interval of a cable element (``Solver.subdivisions``,
+  default 2: halves; :mod:`.operators`); the linear
   dynamics, stiff beam and cable modes included, and the grip forcing at rest are integrated
   exactly, only the nonlinear remainder is approximated. Steps are limited by accuracy alone.
 * ``"bs3"``: Bogacki-Shampine 3(2); explicit, its steps are limited by the stability of the
@@ -17,6 +18,11 @@ boundaries of Eqs. 1-2 under each roller):
 A Dormand-Prince 5(4) integrator was tried and removed: its stability region crosses the imaginary
 axis, and at its stability-limited steps it amplified the nearly undamped upper beam mode, which
 spoiled the beam-tip peak by 7.8 % (docs/model.md).
+
+A failed integration is a status of the result, never an exception: the integrator's statuses
+(:data:`~rollerbattery.transit.integrator.STATUS`), a division by zero in the compiled model (status 3),
+or ``etd4`` operators that cannot be built (:data:`STATUS_NO_OPERATORS`). Only refused settings raise
+(``ValueError``: a transit window too long to record).
 
 Tolerance: a step is accepted when the RMS over the 2n state components of
 err_i / (atol + rtol max(|y_i|, |y_new,i|)) is at most 1; for ``etd4`` err is the difference
@@ -36,12 +42,18 @@ from ..model.system import System
 from ..model.transit_equations import TransitEquations
 from ..parameters import Parameters
 from .integrator import STATUS, compiled
-from .operators import ModalOperators, element_operators
+from .operators import ModalOperators, OperatorError, element_operators
 
-__all__ = ["Solver", "simulate_transit", "prepare", "Prepared", "METHODS"]
+__all__ = ["Solver", "simulate_transit", "prepare", "Prepared", "METHODS", "MAX_SAMPLE_VALUES", "STATUS_NO_OPERATORS"]
 
 METHODS = ("etd4", "bs3")
 """Available integrators."""
+
+MAX_SAMPLE_VALUES = 50_000_000
+"""Largest number of recorded state values (samples times 2n) of one transit: 400 MB of float64."""
+
+STATUS_NO_OPERATORS = 5
+"""Status of an ``etd4`` transit whose exponential operators could not be built (not integrated)."""
 
 
 @dataclass(frozen=True)
@@ -145,11 +157,26 @@ def prepare(params: Parameters, speed: float | None = None, solver: Solver | Non
     Returns
     -------
     Prepared
+
+    Raises
+    ------
+    ValueError
+        The transit window T (cable length over ``speed``) is too long to record: its samples would hold
+        more than :data:`MAX_SAMPLE_VALUES` values.
+    OperatorError
+        ``etd4`` operators cannot be built from ``params`` (see :func:`.operators.element_operators`).
     """
     solver = solver or Solver()
     system = System(params, vehicle=True)
     eq = TransitEquations(system, speed)
     T = eq.grip.duration
+    if (T * solver.sample_rate + 2) * 2 * system.n > MAX_SAMPLE_VALUES:
+        raise ValueError(
+            f"transit window T = {T:.6g} (cable from x = {eq.grip.x_start:.6g} to {eq.grip.x_end:.6g}: "
+            f"geometry.left_span + 2 (semi_length_stage1 + semi_length_stage2 + semi_length_stage3) + right_span, "
+            f"at transit.speed = {eq.speed:.6g}) at sample_rate = {solver.sample_rate:g}: "
+            f"{T * solver.sample_rate:.6g} samples of {2 * system.n} values exceed {MAX_SAMPLE_VALUES:.3g} values "
+            f"in all; shorten the cable, raise the speed or lower the sample rate")
     n_s = int(math.floor(T * solver.sample_rate + 1e-9))
     t_out = np.linspace(0.0, n_s / solver.sample_rate, n_s + 1)
     if t_out[-1] < T * (1 - 1e-12):
@@ -204,17 +231,27 @@ def run(prep: Prepared, p_battery: np.ndarray | None = None) -> tuple[int, float
     T = eq.grip.duration
     y0 = np.zeros(m)
     atol = np.full(m, s.atol)
-    y = np.empty((len(prep.t_out), m))
-    a = np.empty((len(prep.t_out), n))
+    y = np.full((len(prep.t_out), m), np.nan)
+    a = np.full((len(prep.t_out), n), np.nan)
     work = eq.work()
-    if s.method == "etd4":
-        st, t, nfev, nacc, nrej = mod.etd4(y0, 0.0, T, prep.breakpoints, prep.seg, prep.opi, s.rtol, atol, 1e-2,
-                                            s.max_step, s.max_steps, s.divergence, prep.t_out, y, a, data, work,
-                                            *prep._arrays)
-    else:
-        st, t, nfev, nacc, nrej = mod.bs3(y0, 0.0, T, prep.breakpoints, prep.seg, s.rtol, atol, 1e-3, s.max_step,
-                                     s.max_steps, s.divergence, prep.t_out, y, data, work)
-        mod.sample_accelerations(prep.t_out, y, eq.segment(prep.t_out), data, work, a)
+    try:
+        if s.method == "etd4":
+            st, t, nfev, nacc, nrej = mod.etd4(y0, 0.0, T, prep.breakpoints, prep.seg, prep.opi, s.rtol, atol, 1e-2,
+                                                s.max_step, s.max_steps, s.divergence, prep.t_out, y, a, data, work,
+                                                *prep._arrays)
+        else:
+            st, t, nfev, nacc, nrej = mod.bs3(y0, 0.0, T, prep.breakpoints, prep.seg, s.rtol, atol, 1e-3,
+                                              s.max_step, s.max_steps, s.divergence, prep.t_out, y, data, work)
+            mod.sample_accelerations(prep.t_out, y, eq.segment(prep.t_out), data, work, a)
+    except ZeroDivisionError:
+        # the compiled model divided by zero (e.g. a mass matrix singular in floating point at some state):
+        # a diverged integration; the samples written so far are kept, the rest are NaN
+        done = np.isfinite(y).all(axis=1) & np.isfinite(a).all(axis=1)
+        j = int(np.argmin(done)) if not done.all() else len(done)
+        y[j:] = np.nan
+        a[j:] = np.nan
+        t_r = float(prep.t_out[j - 1]) if j else 0.0
+        return 3, t_r, {"nfev": 0, "n_accepted": 0, "n_rejected": 0}, y, a
     return int(st), float(t), {"nfev": int(nfev), "n_accepted": int(nacc), "n_rejected": int(nrej)}, y, a
 
 
@@ -239,14 +276,31 @@ def simulate_transit(params: Parameters, speed: float | None = None, solver: Sol
     Returns
     -------
     TransitResult
-        With ``status`` and ``message``; a failed integration is reported there, not raised.
+        With ``status`` and ``message``; a failed integration is reported there, not raised, and so
+        are ``etd4`` operators that cannot be built (status :data:`STATUS_NO_OPERATORS`).
+
+    Raises
+    ------
+    ValueError
+        Refused settings: a transit window too long to record (see :func:`prepare`).
     """
     from .result import TransitResult
 
     if absorbers is not None:
         params = params.with_absorbers(absorbers)
     t0 = time.perf_counter()
-    prep = prepare(params, speed, solver, operators)
+    try:
+        prep = prepare(params, speed, solver, operators)
+    except OperatorError as exc:
+        # nothing integrated: the samples of a bs3 preparation, all NaN, carry the status
+        solver = solver or Solver()
+        prep = replace(prepare(params, speed, solver.with_(method="bs3")), solver=solver)
+        m = 2 * prep.system.n
+        y = np.full((len(prep.t_out), m), np.nan)
+        return TransitResult.from_samples(prep, y, y[:, : m // 2].copy(), STATUS_NO_OPERATORS, 0.0,
+                                          {"nfev": 0, "n_accepted": 0, "n_rejected": 0},
+                                          timing={"prepare_s": time.perf_counter() - t0, "integrate_s": 0.0},
+                                          message=f"{STATUS[STATUS_NO_OPERATORS]}: {exc}; try method bs3")
     t1 = time.perf_counter()
     status, t_reached, counts, y, a = run(prep)
     t2 = time.perf_counter()
