@@ -12,7 +12,7 @@ import pytest
 
 from rollerbattery.report import (PAPER_ITEMS, STAGES, Budget, Figure, Row, Stage, StageResult, Table,
                                   run_reproduction)
-from rollerbattery.report_html import markdown_to_html, model_choices
+from rollerbattery.report.markdown import markdown_to_html, model_choices
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -177,7 +177,7 @@ def test_cli_reproduce_refuses_bad_options(tmp_path):
 
 
 def test_model_choices_fall_back_to_the_shipped_copy(monkeypatch, tmp_path):
-    import rollerbattery.report_html as rh
+    import rollerbattery.report.markdown as rh
 
     monkeypatch.setattr(rh, "MODEL_MD_REPO", tmp_path / "absent.md")
     text, source = rh.model_choices()
@@ -246,18 +246,26 @@ def test_transit_controlled_stage(transit_run):
 
 
 def test_transit_controlled_uses_our_designs_when_present(tmp_path):
-    """A design_nonlinear stage that ran is picked up (here: a stand-in holding the Table 6 values)."""
-    from rollerbattery.parameters import Parameters, preset
-    from rollerbattery.report import Context
-    from rollerbattery.report_stages import transit_controlled
+    """A design_nonlinear stage that ran is picked up (here: a stand-in holding our shipped design).
 
-    t6 = {a: {k: getattr(v, k) for k in ("f", "zeta", "xi_k", "xi_d", "x")} for a, v in preset("paper-nonlinear").items()}
+    The stand-in is not Table 6, so its row can only equal the transit of the stand-in itself; its Gamma
+    (0.32) differs from Table 6's (0.41) by far more than the 1e-12 two transits of one design agree to.
+    """
+    from rollerbattery.parameters import Parameters, load_absorbers
+    from rollerbattery.report import Context
+    from rollerbattery.report.stages.transit import transit_controlled
+    from rollerbattery.transit.simulate import simulate_transit
+
+    table = load_absorbers(ROOT / "examples" / "designs" / "nonlinear_design_v0025.toml")
+    ours = {a: {k: getattr(v, k) for k in ("f", "zeta", "xi_k", "xi_d", "x")} for a, v in table.items()}
     ctx = Context(out=tmp_path, params=Parameters(), params_path=None, budget=Budget("tiny"))
-    ctx.results["design_nonlinear"] = StageResult(data={"absorbers": t6}, name="design_nonlinear")
+    ctx.results["design_nonlinear"] = StageResult(data={"absorbers": ours}, name="design_nonlinear")
     res = transit_controlled(ctx)
     d = res.data
-    assert d["ours-nonlinear"]["gamma"] == pytest.approx(d["paper-nonlinear"]["gamma"], rel=1e-12)
-    acc = [t for t in res.tables if t.title.startswith("Issue 5")]
+    direct = simulate_transit(Parameters().with_absorbers(table), ctx.params.transit.speed)
+    assert d["ours-nonlinear"]["gamma"] == pytest.approx(direct.gamma, rel=1e-12)
+    assert abs(d["ours-nonlinear"]["gamma"] / d["paper-nonlinear"]["gamma"] - 1) > 1e-3
+    acc = [t for t in res.tables if t.title.startswith("Acceptance: \u0393 of our nonlinear design")]
     assert len(acc) == 1 and acc[0].rows[0].within is True
     assert any("our nonlinear design" in f.caption for f in res.figures)
 
@@ -281,8 +289,8 @@ def test_animation_geometry():
     import numpy as np
 
     from rollerbattery.parameters import Parameters
-    from rollerbattery.report_animation import TransitGeometry, choose_scale
-    from rollerbattery.report_stages import transit
+    from rollerbattery.report.animation import TransitGeometry, choose_scale
+    from rollerbattery.report.stages.transit import transit
 
     p = Parameters().with_absorbers(None)
     g = TransitGeometry(transit(p), p)
@@ -295,3 +303,43 @@ def test_animation_geometry():
     xT = g.nodes[0] + g.result.speed * g.result.time[100]
     assert np.allclose(np.linalg.solve(g.R, f0["hanger"][0]), [xT, g.y_cable])
     assert choose_scale(0.025) == 10 and choose_scale(0.0) == 1.0
+
+
+# -- the paper's figures: one table for the report, compare and the frc command ------------------------
+def test_report_and_compare_use_the_paper_figure_table():
+    from rollerbattery.design import compare, console
+    from rollerbattery.figures import FIGURES, figure_labels, figures_of_kind, frc_figures
+    from rollerbattery.report.stages import frc, modal, transit
+
+    cycles = figures_of_kind("absorber_cycles")
+    assert [f.items for f in cycles] == [("A1", "A2"), ("A3", "A4"), ("B1", "B2", "C")]  # the paper's captions
+    assert transit.CYCLE_FIGURES == tuple((f.label, f.items) for f in cycles)
+    assert compare.FIG_CYCLES == {f.slug: f.items for f in cycles}
+    acc = figures_of_kind("transit_acceleration")
+    assert transit.ACCEL_FIGURES == tuple((f.label, f.items) for f in acc)
+    assert compare.FIG_ACCELERATION_POINTS == tuple(p for f in acc for p in f.items)
+    for load in ("skew", "nonsym"):
+        assert frc.FRC_FIGURES[load] == tuple((f.label, f.items) for f in frc_figures(load))
+        assert console.FIGURE_POINTS[load] == {f.slug: f.items for f in frc_figures(load)}
+    assert modal.MODE_FIGURES == tuple((f.mode, f.label, f.note) for f in figures_of_kind("mode"))
+    assert tuple(i for i in PAPER_ITEMS if i.startswith("Fig.")) == figure_labels()
+    assert set(figure_labels()) <= {c for s in STAGES for c in s.covers}
+    assert sorted(FIGURES) == [3, 4, 5, 6, 7, *range(10, 22)]
+
+
+def test_figure_table_matches_the_paper_captions():
+    import re
+
+    from rollerbattery.figures import FIGURES
+
+    paper = ROOT.parent / "shared" / "paper" / "nonlinear-absorbers-roller-batteries.txt"
+    if not paper.is_file():
+        pytest.skip(f"the paper's text is not at {paper}")
+    captions = {int(m.group(1)): m.group(2) for m in re.finditer(r"^Figure (\d+)\. (.*)$", paper.read_text(), re.M)}
+    for n, f in FIGURES.items():
+        if not f.items:
+            continue
+        # the points in caption order: P_8, A_4, B_2 (LaTeX subscripts) and the hinge C
+        names = [m.group(1) + m.group(2) if m.group(1) else "C"
+                 for m in re.finditer(r"\b([PAB])_\{?(\d)\}?|\bC\b(?!_)", captions[n])]
+        assert tuple(names) == f.items, (n, captions[n])

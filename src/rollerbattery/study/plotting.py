@@ -6,17 +6,9 @@ from typing import Sequence
 
 import numpy as np
 
+from ..graphics import pyplot
+
 __all__ = ["plot_sweep", "plot_admissible", "plot_mistuning"]
-
-
-def _plt(path):
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _save(fig, path):
@@ -52,7 +44,7 @@ def plot_sweep(result, kind: str = "summary", points: Sequence[str] | None = Non
         if kind == "ratio":
             raise ValueError("the ratio plot needs the uncontrolled design 'none' in the sweep")
         panels.remove("ratio")
-    plt = _plt(path)
+    plt = pyplot(agg=path is not None)
     fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.0), squeeze=False)
     v = result.speeds
     pk = result.peak(points)
@@ -98,7 +90,7 @@ def plot_admissible(result, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt(path)
+    plt = pyplot(agg=path is not None)
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     sw = result.sweep
     pk = sw.peak(result.points)
@@ -133,7 +125,7 @@ def plot_mistuning(result, path=None):
     -------
     matplotlib.figure.Figure
     """
-    plt = _plt(path)
+    plt = pyplot(agg=path is not None)
     ds = result.dataset
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.0), gridspec_kw={"width_ratios": [1, 1, 1.6]})
     ok = ds["status"].values == 0

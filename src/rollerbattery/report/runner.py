@@ -1,15 +1,16 @@
-"""Reproduction of the paper as a list of stages, and the report they produce.
+"""The reproduction of the paper as a list of stages, and the runner that writes their report.
 
 ``rollerbattery reproduce`` runs the stages of :data:`STAGES` in order. Each stage recomputes a part of
-the paper's study and returns a :class:`StageResult`: comparison tables (rows of paper value, ours,
-differences and a tolerance), figures (PNG files captioned with the paper figure they correspond to),
-netCDF data files and plain numbers. :func:`run_reproduction` then writes, into the output directory,
+the paper's study and returns a :class:`~rollerbattery.report.tables.StageResult`: comparison tables
+(rows of paper value, ours, differences and a tolerance), figures (PNG files captioned with the paper
+figure they correspond to), netCDF data files and plain numbers. :func:`run_reproduction` then writes,
+into the output directory,
 
 * ``index.html``: the self-contained report (inline CSS, no script, no network; see
-  :mod:`rollerbattery.report_html`), with a "Model choices" section from ``docs/model.md`` and a
+  :mod:`rollerbattery.report.html`), with a "Model choices" section from ``docs/model.md`` and a
   provenance block;
 * ``results.json``: every number of every stage, the provenance and the coverage of the paper;
-* ``summary.md``: the tables as markdown;
+* ``summary.md``: the tables as markdown (:mod:`rollerbattery.report.markdown`);
 * ``figures/*.png``, ``data/*.nc`` (and other data files such as the designs' TOML).
 
 A stage whose physics is not implemented yet is declared *pending*: it appears in the report with the
@@ -18,16 +19,19 @@ paper items it will cover and what it waits for, and produces no numbers. Nothin
 How to add a stage
 ------------------
 1. Write a function ``my_stage(ctx: Context) -> StageResult`` in any module (the existing ones are in
-   :mod:`rollerbattery.report_stages`). Use ``ctx.params`` (the :class:`~rollerbattery.parameters.Parameters`),
-   ``ctx.budget`` (sizes and seeds, :class:`Budget`; add a field there if your stage has a cost knob, with
-   a value for each of :data:`BUDGETS`), ``ctx.workers`` (``None``, an int or a dask client, for
-   :func:`~rollerbattery.design.evolution.evolve`), ``ctx.figure_path(name)`` and ``ctx.data_path(name)``
-   for output files, ``ctx.results[other_stage].data`` for the numbers of a stage listed in ``requires``,
-   and ``ctx.progress(done, total)`` to move the stage's progress bar.
+   :mod:`rollerbattery.report.stages`, one module per part of the paper). Use ``ctx.params`` (the
+   :class:`~rollerbattery.parameters.Parameters`), ``ctx.budget`` (sizes and seeds, :class:`Budget`; add
+   a field there if your stage has a cost knob, with a value for each of :data:`BUDGETS`),
+   ``ctx.workers`` (``None``, an int or a dask client, for :func:`~rollerbattery.design.evolution.evolve`),
+   ``ctx.figure_path(name)`` and ``ctx.data_path(name)`` for output files,
+   ``ctx.results[other_stage].data`` for the numbers of a stage listed in ``requires``, and
+   ``ctx.progress(done, total)`` to move the stage's progress bar.
 2. Return ``StageResult(tables=[Table(...)], figures=[Figure(...)], netcdf=[...], data={...},
-   notes=[...])``. A :class:`Row` compares one number with the paper: give ``paper=None`` when the paper
-   prints no value, and a ``tolerance`` (with ``tol_kind``) only when an issue states one; rows beyond it are
-   highlighted. ``data`` must be JSON-ready (it goes to ``results.json`` and to dependent stages).
+   notes=[...])`` (:mod:`rollerbattery.report.tables`). A ``Row`` compares one number with the paper:
+   give ``paper=None`` when the paper prints no value, and a ``tolerance`` (with ``tol_kind``) only when
+   the comparison has an acceptance criterion, stated with its reason in the table's ``note``; rows
+   beyond it are highlighted. ``data`` must be JSON-ready (it goes to ``results.json`` and to dependent
+   stages).
 3. In :data:`STAGES`, replace the stage's ``pending=...`` entry by ``run="module:function"`` (or add a new
    :class:`Stage`), with ``covers`` naming the paper's tables and figures and ``requires`` the stages it
    reads. The order of :data:`STAGES` is the execution order.
@@ -39,7 +43,6 @@ from __future__ import annotations
 
 import importlib
 import json
-import math
 import os
 import platform
 import subprocess
@@ -52,216 +55,10 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from . import parameters as _params
-from .reference import MODAL_TABLES
-
-F_TOL = {"none": 0.02, "paper-linear-skew": 0.01, "paper-linear-nonsym": 0.01}
-"""Acceptance tolerances on relative frequency differences (issue 2)."""
-ZETA_TOL_PP = 0.1
-"""Acceptance tolerance on damping ratios, percentage points (issue 2, Table 1)."""
-
-
-# -- comparison rows, tables, figures --------------------------------------------------------------
-TOL_KINDS = ("rel", "abs", "max_rel")
-"""How a :class:`Row`'s tolerance applies: ``rel``: |ours/paper - 1| <= tol; ``abs``: |ours - paper| <= tol
-(in the row's units, e.g. percentage points); ``max_rel``: ours/paper - 1 <= tol (one-sided: ours may be
-smaller than the paper's value by any amount)."""
-
-
-def _num(v: Any) -> float | None:
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-@dataclass
-class Row:
-    """One number of ours beside the paper's.
-
-    Parameters
-    ----------
-    quantity : str
-        What the number is (e.g. ``"mode 1: f"``).
-    paper : float or None
-        The paper's value (``None`` when the paper prints none).
-    ours : float or None
-        Our value (``None`` when we have none).
-    tolerance : float or None
-        Acceptance tolerance from the issues, or ``None`` (the difference is shown, not judged).
-    tol_kind : {"rel", "abs", "max_rel"}
-        How ``tolerance`` applies (see :data:`TOL_KINDS`).
-    unit : str
-        Unit of ``paper`` and ``ours`` (and of an absolute difference), e.g. ``"%"``.
-    extra : dict
-        Further cells, keyed by the table's ``extra_columns``.
-    """
-
-    quantity: str
-    paper: float | None
-    ours: float | None
-    tolerance: float | None = None
-    tol_kind: str = "rel"
-    unit: str = ""
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.tol_kind not in TOL_KINDS:
-            raise ValueError(f"tol_kind {self.tol_kind!r}: allowed {', '.join(TOL_KINDS)}")
-        self.paper = _num(self.paper)
-        self.ours = _num(self.ours)
-
-    @property
-    def abs_diff(self) -> float | None:
-        """ours - paper (``None`` when either is missing)."""
-        if self.paper is None or self.ours is None:
-            return None
-        return self.ours - self.paper
-
-    @property
-    def rel_diff(self) -> float | None:
-        """ours / paper - 1 (``None`` when either is missing or paper is 0)."""
-        if self.paper is None or self.ours is None or self.paper == 0:
-            return None
-        return self.ours / self.paper - 1.0
-
-    @property
-    def within(self) -> bool | None:
-        """Whether the difference is within the tolerance (``None``: no tolerance or no comparison)."""
-        if self.tolerance is None:
-            return None
-        d = self.abs_diff if self.tol_kind == "abs" else self.rel_diff
-        if d is None:
-            return None
-        if self.tol_kind == "max_rel":
-            return d <= self.tolerance
-        return abs(d) <= self.tolerance
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: quantity, paper, ours, rel_diff, abs_diff, tolerance, tol_kind, within, unit, extra."""
-        return {"quantity": self.quantity, "paper": self.paper, "ours": self.ours, "rel_diff": self.rel_diff,
-                "abs_diff": self.abs_diff, "tolerance": self.tolerance, "tol_kind": self.tol_kind,
-                "within": self.within, "unit": self.unit, "extra": dict(self.extra)}
-
-
-@dataclass
-class Table:
-    """A comparison table of a stage.
-
-    Parameters
-    ----------
-    title : str
-        Heading shown in the report.
-    rows : list of Row
-        The compared numbers.
-    paper_ref : str or None
-        The paper's table this corresponds to (e.g. ``"Table 1"``), or ``None``.
-    note : str
-        A sentence under the table (what is compared, where the paper column comes from).
-    extra_columns : tuple of str
-        Names of extra cells of the rows (:attr:`Row.extra`), shown after the standard columns.
-    """
-
-    title: str
-    rows: list[Row]
-    paper_ref: str | None = None
-    note: str = ""
-    extra_columns: tuple[str, ...] = ()
-
-    @property
-    def n_beyond(self) -> int:
-        """Number of rows beyond their tolerance."""
-        return sum(r.within is False for r in self.rows)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of the table and its rows."""
-        return {"title": self.title, "paper_ref": self.paper_ref, "note": self.note,
-                "extra_columns": list(self.extra_columns), "n_beyond_tolerance": self.n_beyond,
-                "rows": [r.to_dict() for r in self.rows]}
-
-
-@dataclass
-class Figure:
-    """A figure file of a stage.
-
-    Parameters
-    ----------
-    path : str
-        Path relative to the output directory (e.g. ``"figures/fig5_mode1.png"``).
-    caption : str
-        Caption; it names the paper figure (e.g. ``"Paper Fig. 5: ..."``).
-    paper_ref : str or None
-        The paper's figure (e.g. ``"Fig. 5"``).
-    """
-
-    path: str
-    caption: str
-    paper_ref: str | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return asdict(self)
-
-
-STATUSES = ("ok", "failed", "skipped", "pending")
-"""``ok``: ran; ``failed``: raised (traceback in ``message``); ``skipped``: a required stage did not
-run; ``pending``: the stage's physics is not implemented yet."""
-
-
-@dataclass
-class StageResult:
-    """What a stage produced.
-
-    A stage function fills ``tables``, ``figures``, ``netcdf``, ``files``, ``data`` and ``notes``; the
-    runner fills ``name``, ``title``, ``covers``, ``status``, ``message`` and ``wall_s``.
-
-    Parameters
-    ----------
-    tables : list of Table
-        Comparison tables.
-    figures : list of Figure
-        Figure files.
-    netcdf : list of str
-        netCDF files written, relative to the output directory.
-    files : list of str
-        Other files written (e.g. designs as TOML), relative to the output directory.
-    data : dict
-        JSON-ready numbers (written to ``results.json``; read by dependent stages).
-    notes : list of str
-        Sentences shown at the top of the stage's section (budgets, caveats).
-    name : str
-        Stage name (from :class:`Stage`).
-    title : str
-        Stage title.
-    covers : tuple of str
-        Paper items the stage covers.
-    status : {"ok", "failed", "skipped", "pending"}
-        See :data:`STATUSES`.
-    message : str
-        Why the stage is pending or skipped, or the traceback of a failure.
-    wall_s : float
-        Wall-clock time of the stage, s.
-    """
-
-    tables: list[Table] = field(default_factory=list)
-    figures: list[Figure] = field(default_factory=list)
-    netcdf: list[str] = field(default_factory=list)
-    files: list[str] = field(default_factory=list)
-    data: dict[str, Any] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-    name: str = ""
-    title: str = ""
-    covers: tuple[str, ...] = ()
-    status: str = "ok"
-    message: str = ""
-    wall_s: float = 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of everything the stage produced."""
-        return {"name": self.name, "title": self.title, "covers": list(self.covers), "status": self.status,
-                "message": self.message, "wall_s": self.wall_s, "notes": list(self.notes),
-                "tables": [t.to_dict() for t in self.tables], "figures": [f.to_dict() for f in self.figures],
-                "netcdf": list(self.netcdf), "files": list(self.files), "data": self.data}
+from .. import parameters as _params
+from ..figures import figure_labels, figures_of_kind
+from .markdown import summary_markdown
+from .tables import StageResult
 
 
 # -- budgets and context ---------------------------------------------------------------------------
@@ -306,8 +103,12 @@ class Budget:
 
     def describe(self) -> str:
         """One sentence for the report."""
+        from ..linear.band import DEFAULT_BAND
+
+        f0, f1 = DEFAULT_BAND
         return (f"budget {self.name!r}: linear DE {self.de_popsize} members x {self.de_generations} generations, "
-                f"seed {self.seed}; nonlinear DE {self.de_popsize} x {self.nl_generations}; FRC grid {self.frc_points} points on [0.02, 0.40]; "
+                f"seed {self.seed}; nonlinear DE {self.de_popsize} x {self.nl_generations}; "
+                f"FRC grid {self.frc_points} points on [{f0:.2f}, {f1:.2f}]; "
                 f"animation {self.animation_frames} frames")
 
 
@@ -432,37 +233,42 @@ class Stage:
         return getattr(importlib.import_module(mod), fn)
 
 
+def _figs(kind: str) -> tuple[str, ...]:
+    """Labels ("Fig. 10", ...) of the paper's figures of one kind (:func:`rollerbattery.figures.figures_of_kind`)."""
+    return tuple(f.label for f in figures_of_kind(kind))
+
+
 STAGES: list[Stage] = [
-    Stage("inputs", "Inputs: the paper's absorber masses", ("Table 2",), run="rollerbattery.report_stages:inputs"),
+    Stage("inputs", "Inputs: the paper's absorber masses", ("Table 2",), run="rollerbattery.report.stages.inputs:inputs"),
     Stage("modal", "Modal analysis without and with the paper's linear absorbers",
-          ("Table 1", "Table 4", "Table 5", "Fig. 5", "Fig. 6", "Fig. 7"), run="rollerbattery.report_stages:modal"),
+          ("Table 1", "Table 4", "Table 5", *_figs("mode")), run="rollerbattery.report.stages.modal:modal"),
     Stage("frc", "Frequency-response curves with the paper's Table 3 absorbers",
-          ("Fig. 10", "Fig. 11", "Fig. 12", "Fig. 13"), run="rollerbattery.report_stages:frc"),
+          _figs("frc"), run="rollerbattery.report.stages.frc:frc"),
     Stage("design_linear", "Differential-Evolution design of the linear absorbers, both load cases",
-          ("Table 3", "Fig. 14"), run="rollerbattery.report_stages:design_linear"),
+          ("Table 3", _figs("de_history")[0]), run="rollerbattery.report.stages.linear_design:design_linear"),
     Stage("design_linear_modal", "Modes of the battery with our linear designs",
-          ("Table 4", "Table 5"), run="rollerbattery.report_stages:design_linear_modal",
+          ("Table 4", "Table 5"), run="rollerbattery.report.stages.linear_design:design_linear_modal",
           requires=("design_linear",)),
     Stage("absorber_laws", "Force-displacement cycles of the nonlinearly visco-elastic absorber law",
-          ("Fig. 3", "Fig. 4"), run="rollerbattery.report_stages:absorber_laws"),
+          _figs("absorber_law"), run="rollerbattery.report.stages.absorber_laws:absorber_laws"),
     Stage("transit_uncontrolled", "Vehicle transit without absorbers", ("Table 7", "Table 8"),
-          run="rollerbattery.report_stages:transit_uncontrolled"),
+          run="rollerbattery.report.stages.transit:transit_uncontrolled"),
     Stage("design_nonlinear", "Differential-Evolution design of the nonlinear absorbers on the transit",
-          ("Table 6", "Fig. 15"), requires=("transit_uncontrolled",),
-          run="rollerbattery.report_stages:design_nonlinear"),
+          ("Table 6", _figs("de_history")[1]), requires=("transit_uncontrolled",),
+          run="rollerbattery.report.stages.nonlinear_design:design_nonlinear"),
     Stage("transit_controlled", "Vehicle transit with the paper's linear and nonlinear absorbers",
-          ("Table 7", "Table 8", "Fig. 16", "Fig. 17", "Fig. 18", "Fig. 19", "Fig. 20", "Fig. 21"),
-          run="rollerbattery.report_stages:transit_controlled", requires=("transit_uncontrolled",)),
+          ("Table 7", "Table 8", *_figs("transit_acceleration"), *_figs("absorber_cycles")),
+          run="rollerbattery.report.stages.transit:transit_controlled", requires=("transit_uncontrolled",)),
     Stage("animation", "Animation of the transit, uncontrolled beside controlled", (),
-          run="rollerbattery.report_stages:animation", requires=("transit_controlled",)),
+          run="rollerbattery.report.stages.animation:animation", requires=("transit_controlled",)),
     Stage("operating_speed", "Beyond the paper: operating speed range, admissible speed, mistuning", (),
-          run="rollerbattery.report_stages:operating_speed", requires=("transit_uncontrolled",)),
+          run="rollerbattery.report.stages.operating_speed:operating_speed", requires=("transit_uncontrolled",)),
 ]
 """The reproduction, in execution order (see "How to add a stage" in the module docstring)."""
 
-PAPER_ITEMS: tuple[str, ...] = (tuple(f"Table {i}" for i in range(1, 9))
-                                + tuple(f"Fig. {i}" for i in (3, 4, 5, 6, 7, *range(10, 22))))
-"""The paper's result tables and figures the report must cover (Figs. 1, 2, 8, 9 are sketches)."""
+PAPER_ITEMS: tuple[str, ...] = tuple(f"Table {i}" for i in range(1, 9)) + figure_labels()
+"""The paper's result tables and figures the report must cover (the figures of
+:data:`rollerbattery.figures.FIGURES`, Figs. 3-7 and 10-21; Figs. 1, 2, 8, 9 are sketches)."""
 
 
 def coverage(results: Sequence[StageResult]) -> dict[str, list[dict[str, str]]]:
@@ -683,7 +489,7 @@ def run_reproduction(out: str | Path, budget: Budget | str = "quick", params: st
     dict
         The content of ``results.json``.
     """
-    from .report_html import write_html
+    from .html import write_html
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -705,148 +511,5 @@ def run_reproduction(out: str | Path, budget: Budget | str = "quick", params: st
     return doc
 
 
-# -- markdown summary ------------------------------------------------------------------------------
-def fmt(v: float | None, digits: int = 4) -> str:
-    """A number with ``digits`` significant digits, or an em dash for ``None``.
-
-    Parameters
-    ----------
-    v : float or None
-        The number.
-    digits : int
-        Significant digits.
-
-    Returns
-    -------
-    str
-    """
-    if v is None:
-        return "\u2014"
-    return f"{v:.{digits}g}"
-
-
-def fmt_diff(r: Row) -> str:
-    """The row's difference as shown: absolute (with unit) for ``tol_kind="abs"``, else relative in %.
-
-    Parameters
-    ----------
-    r : Row
-        The row.
-
-    Returns
-    -------
-    str
-    """
-    if r.tol_kind == "abs":
-        return "\u2014" if r.abs_diff is None else f"{r.abs_diff:+.2g} {_diff_unit(r.unit)}".strip()
-    return "\u2014" if r.rel_diff is None else f"{100 * r.rel_diff:+.2f} %"
-
-
-def _diff_unit(unit: str) -> str:
-    """Unit of a difference of values in ``unit`` (percentage points for percentages)."""
-    return "pp" if unit == "%" else unit
-
-
-def fmt_tol(r: Row) -> str:
-    """The row's tolerance as shown (``"\u2014"`` when none).
-
-    Parameters
-    ----------
-    r : Row
-        The row.
-
-    Returns
-    -------
-    str
-    """
-    if r.tolerance is None:
-        return "\u2014"
-    if r.tol_kind == "abs":
-        return f"\u00b1{r.tolerance:g} {_diff_unit(r.unit)}".strip()
-    if r.tol_kind == "max_rel":
-        return f"\u2264 {100 * r.tolerance:g} %"
-    return f"\u00b1{100 * r.tolerance:g} %"
-
-
-def summary_markdown(results: Sequence[StageResult], prov: dict[str, Any]) -> str:
-    """The stages' tables as markdown (``summary.md``).
-
-    Parameters
-    ----------
-    results : sequence of StageResult
-        The stages' results.
-    prov : dict
-        Provenance (see :func:`provenance`).
-
-    Returns
-    -------
-    str
-    """
-    lines = ["# rollerbattery: the paper's results beside ours", "",
-             f"package {prov['version']}, commit {prov['git_commit']}, {prov['budget_text']}; "
-             f"total {prov['wall_s']:.1f} s. The full report is index.html.", ""]
-    for r in results:
-        lines += [f"## {r.title} ({r.name}: {r.status}{'' if r.status == 'pending' else f', {r.wall_s:.1f} s'})", ""]
-        if r.status != "ok":
-            lines += [r.message.strip().splitlines()[-1] if r.message.strip() else "", ""]
-            continue
-        lines += [*r.notes, ""] if r.notes else []
-        for t in r.tables:
-            cols = ["quantity", "paper", "ours", "difference", "tolerance", *t.extra_columns]
-            lines += [f"### {t.title}", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-            for row in t.rows:
-                flag = " **!**" if row.within is False else ""
-                cells = [row.quantity, fmt(row.paper), fmt(row.ours), fmt_diff(row) + flag, fmt_tol(row),
-                         *(str(row.extra.get(c, "")) for c in t.extra_columns)]
-                lines.append("| " + " | ".join(cells) + " |")
-            lines += ["", t.note, ""] if t.note else [""]
-        for f in r.figures:
-            lines.append(f"- {f.path}: {f.caption}")
-        lines.append("")
-    lines += ["(**!**: beyond the tolerance of the issues)", ""]
-    return "\n".join(lines)
-
-
-# -- the modal comparison (also used by ``rollerbattery modal``) -----------------------------------
-def modal_report(absorbers: str, n_modes: int, params: Path | None = None, compare: bool | None = None):
-    """Modal analysis with the paper comparison, as (ModalResult, System, comparison rows, table name).
-
-    Parameters
-    ----------
-    absorbers : str
-        ``none``, a preset name or a design TOML file.
-    n_modes : int
-        Number of modes.
-    params : Path, optional
-        TOML file laid over the default parameters.
-    compare : bool, optional
-        Compare with the paper's table (default: only for the default parameters).
-
-    Returns
-    -------
-    tuple
-        ``(ModalResult, System, rows, table name or None)``; each row has ``index``, ``f``, ``zeta`` and,
-        when compared, ``f_paper``, ``zeta_paper``, ``f_rel_diff``, ``zeta_diff_pp``.
-    """
-    from .linear.modal import modal_analysis
-    from .model.system import System
-    from .reference import modal_table
-
-    p = _params.load(params).with_absorbers(absorbers)
-    system = System(p)
-    result = modal_analysis(system.linearize(), n_modes)
-    paper = modal_table(absorbers) if (params is None if compare is None else compare) else None
-    rows = []
-    for k in range(result.n_modes):
-        row = {"index": k + 1, "f": float(result.f[k]), "zeta": float(result.zeta[k])}
-        if paper is not None and k < len(paper["f"]):
-            row.update({"f_paper": float(paper["f"][k]), "zeta_paper": float(paper["zeta"][k]),
-                        "f_rel_diff": float(result.f[k] / paper["f"][k] - 1.0),
-                        "zeta_diff_pp": float(100 * (result.zeta[k] - paper["zeta"][k]))})
-        rows.append(row)
-    return result, system, rows, (paper["table"] if paper else None)
-
-
-__all__ = ["BUDGETS", "F_TOL", "PAPER_ITEMS", "STAGES", "STATUSES", "TOL_KINDS", "ZETA_TOL_PP", "Budget",
-           "Context", "Figure", "MODAL_TABLES", "Row", "Stage", "StageResult", "Table", "coverage", "modal_report",
-           "provenance", "run_reproduction", "run_stages", "summary_markdown"]
+__all__ = ["BUDGETS", "PAPER_ITEMS", "STAGES", "Budget", "Context", "Stage", "coverage", "provenance",
+           "run_reproduction", "run_stages", "workers_text"]

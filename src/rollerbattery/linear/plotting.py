@@ -1,25 +1,82 @@
-"""Thin plotting layer: draws results, computes no dynamics."""
+"""Figures of linear results: mode shapes (paper Figs. 5-7) and frequency-response curves (Figs. 10-13).
+
+Only drawing: every number comes from a :class:`~rollerbattery.linear.modal.ModalResult` or a
+:class:`~rollerbattery.linear.frc.FRCResult` (their ``plot`` methods call these functions).
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from ..graphics import LINKS, pyplot, save
 
 GROUP_COLORS = {"theta_A": "tab:red", "theta_B": "tab:orange", "theta_C": "m", "cable": "tab:blue",
                 "beam": "tab:gray", "absorbers": "tab:green", "vehicle": "k"}
 """Colours of the coordinate groups, after the paper's Figs. 5-7."""
 
-_LINKS = [("C", "B1"), ("C", "B2"), ("B1", "A1"), ("B1", "A2"), ("B2", "A3"), ("B2", "A4"),
-          ("A1", "P1"), ("A1", "P2"), ("A2", "P3"), ("A2", "P4"), ("A3", "P5"), ("A3", "P6"),
-          ("A4", "P7"), ("A4", "P8")]
+CONTROLLED_COLOR = "k"
+"""Colour of the controlled system's FRCs (black, as in the paper's Figs. 10-13)."""
+UNCONTROLLED_COLOR = "tab:red"
+"""Colour of the uncontrolled system's FRCs (red, as in the paper's Figs. 10-13)."""
+
+_YLABEL = {"acceleration": "|acceleration|", "velocity": "|velocity|", "displacement": "|displacement|"}
 
 
-def _figure():
-    import matplotlib
+def plot_frc(result, points=None, reference=None, path=None, quantity: str = "acceleration", ncols: int | None = None):
+    """Amplitude vs frequency, one panel per point, log y axis.
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    result : FRCResult
+        Drawn in black (the controlled system in the paper's figures).
+    points : sequence of str, optional
+        Outputs to draw (default: all outputs of ``result``).
+    reference : FRCResult, optional
+        Drawn in red beside ``result`` (the uncontrolled system), for the points it has.
+    path : str or Path, optional
+        Where to save the figure (PNG/SVG by suffix).
+    quantity : {"acceleration", "velocity", "displacement"}
+    ncols : int, optional
+        Panels per row (default: up to 5).
 
-    return plt
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    plt = pyplot()
+    names = list(result.outputs if points is None else ([points] if isinstance(points, str) else points))
+    amp = result.amplitude(quantity, points=names)
+    ref_amp = {}
+    if reference is not None:
+        have = [p for p in names if p in reference.outputs]
+        if have:
+            ra = reference.amplitude(quantity, points=have)
+            ref_amp = {p: ra[i] for i, p in enumerate(have)}
+    nc = ncols or min(5, len(names))
+    nr = math.ceil(len(names) / nc)
+    fig, axes = plt.subplots(nr, nc, figsize=(3.0 * nc, 2.4 * nr), squeeze=False, sharex=True)
+    for k, name in enumerate(names):
+        ax = axes[k // nc][k % nc]
+        if name in ref_amp:
+            ax.semilogy(reference.freqs, ref_amp[name], color=UNCONTROLLED_COLOR, lw=1.0, label="uncontrolled")
+        ax.semilogy(result.freqs, amp[k], color=CONTROLLED_COLOR, lw=1.0,
+                    label="controlled" if reference is not None else None)
+        ax.set_title(name, fontsize=9)
+        ax.tick_params(labelsize=7)
+        if k % nc == 0:
+            ax.set_ylabel(_YLABEL.get(quantity, quantity), fontsize=8)
+        if k // nc == nr - 1:
+            ax.set_xlabel("f", fontsize=8)
+    for k in range(len(names), nr * nc):
+        axes[k // nc][k % nc].set_visible(False)
+    if reference is not None:
+        axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
 
 
 def plot_modes(result, modes=(1, 2, 8), system=None, path=None, scale: float | None = None):
@@ -41,9 +98,9 @@ def plot_modes(result, modes=(1, 2, 8), system=None, path=None, scale: float | N
     -------
     matplotlib.figure.Figure
     """
-    from .model import beam as _beam
+    from ..model import beam as _beam
 
-    plt = _figure()
+    plt = pyplot()
     lin = result.linear
     modes = [m for m in modes if 1 <= m <= result.n_modes]
     fig, axes = plt.subplots(len(modes), 2, figsize=(11, 3.2 * len(modes)), squeeze=False,
@@ -58,7 +115,7 @@ def plot_modes(result, modes=(1, 2, 8), system=None, path=None, scale: float | N
         big = max(np.linalg.norm(d) for d in disp.values()) or 1.0
         s = scale if scale is not None else 0.15 / big
         if ref is not None:
-            for a, b in _LINKS:
+            for a, b in LINKS:
                 p0 = np.array([ref[a][0], ref[b][0]])
                 ax.plot(p0[:, 0], p0[:, 1], color="0.8", lw=1)
                 p1 = p0 + s * np.array([disp[a], disp[b]])
@@ -87,6 +144,8 @@ def plot_modes(result, modes=(1, 2, 8), system=None, path=None, scale: float | N
         axb.set_title("kinetic-energy share", fontsize=9)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        save(fig, path)
     return fig
+
+
+__all__ = ["CONTROLLED_COLOR", "GROUP_COLORS", "UNCONTROLLED_COLOR", "plot_frc", "plot_modes"]

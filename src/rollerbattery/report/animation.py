@@ -1,4 +1,4 @@
-"""Animation of the vehicle transit: battery, cable, hoisting beam and cabin, side by side (GIF).
+"""Animation of the vehicle transit for the report: battery, cable, hoisting beam and cabin, side by side (GIF).
 
 Only drawing: the positions come from the recorded transits (:class:`~rollerbattery.transit.result.TransitResult`)
 and the model's generated kinematics (:meth:`~rollerbattery.model.transit_equations.TransitEquations.points`).
@@ -9,7 +9,8 @@ What is drawn, in the fixed frame (e1_0 horizontal, e2_0 vertical; the battery f
   the generated kinematics (absolute, battery frame, origin at C); the absorber masses are drawn at their
   own positions (``abs_*`` points), offset above their sites for visibility;
 * the cable: node abscissae x_i on the e1 axis with the transverse displacements X_i along e2; it is drawn
-  through the sheave centres (the sheave radius is not given, MODEL_NOTES section 2.5);
+  through the sheave centres (the paper gives no sheave radius; the contact acts at the sheave centres,
+  docs/model.md item 9);
 * the hoisting beam: schematic cantilever above C with v(x) = sum_l psi_l(x) eta_l, its tip linked to C;
 * the grip at x_T = x_1 + v_T t on the deformed cable, and the cabin below it (its own displacements
   u_cab, w_cab from its reference position hanging (L_cab + b_0) below the undeformed grip point); the
@@ -28,7 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .plotting import _LINKS, _figure
+from ..graphics import LINKS, pyplot
 
 NICE_SCALES = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
 """Magnifications :func:`choose_scale` picks from."""
@@ -55,9 +56,9 @@ class TransitGeometry:
     """
 
     def __init__(self, result, params) -> None:
-        from .model import beam as _beam
-        from .model.system import System
-        from .model.transit_equations import TransitEquations
+        from ..model import beam as _beam
+        from ..model.system import System
+        from ..model.transit_equations import TransitEquations
 
         self.result = result
         self.params = params
@@ -216,7 +217,7 @@ def animate_transits(panels: Sequence[tuple[str, Any, Any]], path: str | Path, n
     dict
         ``scale``, ``stroke_scale``, ``frames``, ``fps``, ``bytes``, ``size_px`` and ``times`` (first, last).
     """
-    plt = _figure()
+    plt = pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     if n_frames < 2:
@@ -234,11 +235,11 @@ def animate_transits(panels: Sequence[tuple[str, Any, Any]], path: str | Path, n
     for ax, g, (title, _, _) in zip(axes[0], geos, panels):
         f0 = g.frame(0, 0.0)  # the reference configuration
         P = dict(zip(g.names, f0["points"]))
-        for a, b in _LINKS:
+        for a, b in LINKS:
             ax.plot([P[a][0], P[b][0]], [P[a][1], P[b][1]], color="0.85", lw=1)
         ax.plot(*f0["cable"].T, color="0.85", lw=1)
         ax.plot([-1.0, -1.0], [BEAM_HEIGHT - 0.1, BEAM_HEIGHT + 0.2], color="0.3", lw=4)  # tower
-        links = [ax.plot([], [], color="k", lw=1.6)[0] for _ in _LINKS]
+        links = [ax.plot([], [], color="k", lw=1.6)[0] for _ in LINKS]
         sheaves = ax.plot([], [], "o", color="tab:red", ms=5)[0]
         hinges = ax.plot([], [], "o", color="tab:orange", ms=3)[0]
         cable = ax.plot([], [], color="tab:blue", lw=1.4)[0]
@@ -267,7 +268,7 @@ def animate_transits(panels: Sequence[tuple[str, Any, Any]], path: str | Path, n
         for g, links, sheaves, hinges, cable, beam, hang, tip, grip, cab, absm in artists:
             f = g.frame(int(idx[k]), scale, stroke_scale)
             P = dict(zip(g.names, f["points"]))
-            for ln, (a, b) in zip(links, _LINKS):
+            for ln, (a, b) in zip(links, LINKS):
                 ln.set_data([P[a][0], P[b][0]], [P[a][1], P[b][1]])
             sp = np.array([P[f"P{i}"] for i in range(1, 9)])
             hp = np.array([P[n] for n in ("A1", "A2", "A3", "A4", "B1", "B2", "C")])
