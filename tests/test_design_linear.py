@@ -63,6 +63,18 @@ def test_design_beats_paper_table3(problems, load):
     print(f"{load}: Lambda ours {d.objective:.6e}, paper {paper:.6e}, uncontrolled {d.objective_uncontrolled:.6e}")
 
 
+def test_battery_problem_is_a_design_problem(problems):
+    from rollerbattery.design.problem import DesignProblem
+
+    prob = problems["skew"]
+    assert isinstance(prob, DesignProblem)
+    assert prob.bounds == battery_bounds() and prob.names == [f"{k}_{a}" for a in ABSORBER_NAMES for k in ("f", "zeta")]
+    X = np.mean(prob.bounds, axis=1)[None, :]
+    values, reasons = prob.evaluate_with_reasons(X)
+    assert reasons is None and values.tolist() == prob.evaluate_batch(X).tolist()
+    assert set(prob.absorbers_from_x(X[0])) == set(ABSORBER_NAMES)
+
+
 def test_same_seed_same_design(problems):
     kw = dict(popsize=10, generations=10, problem=problems["skew"])
     a, b = design_battery("skew", seed=4, **kw), design_battery("skew", seed=4, **kw)

@@ -1,4 +1,5 @@
-"""Nonlinear absorber design on the transit (issue 5; multi-speed aggregation, issue 7 item 3) and compare."""
+"""Nonlinear absorber design on the transit (paper Table 6, Eq. 9; several design speeds: docs/model.md, section
+"Operating speeds and the robust design") and the compare command (Tables 7-8)."""
 
 import json
 import subprocess
@@ -19,7 +20,7 @@ from rollerbattery.parameters import Absorber, Parameters, absorbers_to_toml, lo
 
 ROOT = Path(__file__).resolve().parents[1]
 OUR_DESIGN = ROOT / "examples" / "designs" / "nonlinear_design_v0025.toml"
-ISSUE_KEYS = {"absorbers", "gamma", "gamma_uncontrolled", "gamma_paper_nonlinear", "gamma_paper_linear",
+JSON_KEYS = {"absorbers", "gamma", "gamma_uncontrolled", "gamma_paper_nonlinear", "gamma_paper_linear",
               "generations", "wall_s", "at_bounds"}
 # the kill/resume and dask runs: small, but long enough to be killed mid-way
 KILL_RUN = dict(popsize=6, generations=24, seed=5)
@@ -111,6 +112,22 @@ def test_failed_members_are_penalized_with_their_reason(base):
     assert values[1] == np.inf and "xi_k_A1" in reasons[1] and "v_T = 0.025" in reasons[1]
 
 
+def test_objective_is_a_design_problem(base):
+    """The nonlinear objective, like the linear problems, is a DesignProblem; its design is that of the box."""
+    from rollerbattery.design.problem import DesignProblem
+
+    space = search_space()
+    obj = NonlinearObjective(base, space, (0.025,))
+    assert isinstance(obj, DesignProblem)
+    assert obj.names == space.search_names and np.array_equal(obj.bounds, space.bounds())
+    z = space.from_rows(space.row(preset("paper-nonlinear")))
+    table = obj.absorbers_from_x(z)
+    assert all(table[a].f == pytest.approx(preset("paper-nonlinear")[a].f, rel=1e-12) for a in table)
+    assert {a: t.mass for a, t in table.items()} == {a: t.mass for a, t in base.absorbers.items()}
+    values, reasons = obj.evaluate_with_reasons(z[None, :])
+    assert values.shape == (1,) and np.isfinite(values[0]) and reasons == [None]
+
+
 def test_objective_pickles_without_its_batches(base):
     import pickle
 
@@ -135,7 +152,7 @@ def test_same_seed_same_design_and_the_run_improves(small_run):
 def test_result_json_toml_and_history(small_run, tmp_path):
     lin, d = small_run
     doc = d.to_dict()
-    assert set(doc) == ISSUE_KEYS | {"gamma_linear_ours"}
+    assert set(doc) == JSON_KEYS | {"gamma_linear_ours"}
     assert set(doc["absorbers"]) == {"A1", "A2", "A3", "A4", "B1", "B2", "C"}
     assert all(set(a) == {"f", "zeta", "xi_k", "xi_d", "x"} for a in doc["absorbers"].values())
     assert doc["gamma_linear_ours"] == pytest.approx(d.gamma_by_speed["linear_ours"][0])
@@ -214,7 +231,7 @@ def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
                         str(ck), "--json", "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     d = json.loads(p.stdout)
-    assert set(d) == ISSUE_KEYS
+    assert set(d) == JSON_KEYS
     assert d["absorbers"] == reference_run["absorbers"] and d["gamma"] == reference_run["gamma"]
     assert d["generations"] == KILL_RUN["generations"] and checkpoint_generation(ck) == KILL_RUN["generations"]
     assert {n: {f: getattr(a, f) for f in ("f", "zeta", "xi_k", "xi_d", "x")}
@@ -237,7 +254,7 @@ def test_cli_multi_speed_reports_gamma_at_each_speed():
                "--generations", "1", "--popsize", "5", "--seed", "2", "--json", "--no-progress")
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
-    assert set(d) == ISSUE_KEYS | {"speeds", "aggregate", "weights", "gamma_by_speed", "ratio_by_speed"}
+    assert set(d) == JSON_KEYS | {"speeds", "aggregate", "weights", "gamma_by_speed", "ratio_by_speed"}
     assert d["speeds"] == [0.02, 0.03] and d["aggregate"] == "max" and d["weights"] == [1.0, 2.0]
     for key, name in (("ours", "gamma"), ("uncontrolled", "gamma_uncontrolled"),
                       ("paper_nonlinear", "gamma_paper_nonlinear")):

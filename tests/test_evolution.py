@@ -3,6 +3,7 @@
 import concurrent.futures
 import json
 import os
+import re
 import sys
 import textwrap
 from pathlib import Path
@@ -221,3 +222,37 @@ def test_json_checkpoint_resume_with_failures(tmp_path):
     assert resumed.failures == full.failures
     with pytest.raises(ValueError, match="popsize"):
         evolve(flaky, ROSEN_BOUNDS, popsize=12, generations=12, seed=8, resume=ckpt)
+
+
+# -- the validated DE options shared by every design -----------------------------------------------------
+@pytest.mark.parametrize("kw, needle", [
+    ({"popsize": 3}, "popsize = 3: must be >= 5"),
+    ({"generations": -1}, "generations = -1: must be >= 0"),
+    ({"mutation": 3.0}, "mutation = 3.0: allowed range (0, 2]"),
+    ({"mutation": (0.5, 0.4)}, "mutation = (0.5, 0.4): a dithering pair needs 0 <= low < high <= 2"),
+    ({"recombination": 1.5}, "recombination = 1.5: allowed range [0, 1]"),
+    ({"seed": -1}, "seed = -1: must be an integer >= 0"),
+    ({"checkpoint": "c.txt"}, "checkpoint = c.txt: the file must end in .npz or .json"),
+    ({"resume": "missing.npz"}, "resume = missing.npz: no such checkpoint file"),
+])
+def test_de_options_refuse_naming_the_parameter(kw, needle):
+    from rollerbattery.design.errors import DesignInputError
+    from rollerbattery.design.options import DEOptions
+
+    with pytest.raises(DesignInputError) as exc:
+        DEOptions(**kw)
+    assert needle in str(exc.value) and "--" not in str(exc.value)
+    with pytest.raises(DesignInputError, match=re.escape(needle)):  # evolve validates the same way
+        evolve(sphere, SPHERE_BOUNDS, **{"popsize": 6, "generations": 1, **kw})
+
+
+def test_de_options_defaults_and_keywords():
+    from rollerbattery.design.options import DE_DEFAULTS, LINEAR_DE, NONLINEAR_DE, DEOptions, resolve_options
+
+    assert (LINEAR_DE.generations, NONLINEAR_DE.generations) == (350, 500)
+    assert {k: getattr(LINEAR_DE, k) for k in DE_DEFAULTS} == DE_DEFAULTS
+    assert resolve_options(None, NONLINEAR_DE) is NONLINEAR_DE
+    o = resolve_options(DEOptions(popsize=7), LINEAR_DE, popsize=None, seed=4)
+    assert (o.popsize, o.seed, o.generations) == (7, 4, 350)
+    with pytest.raises(TypeError, match="unknown DE options popsiz"):
+        resolve_options(None, LINEAR_DE, popsiz=7)

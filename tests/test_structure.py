@@ -217,3 +217,17 @@ def test_design_structure_result(tmp_path):
     again = design_structure(EXAMPLES / "tmd_one_dof.toml", generations=40, seed=2)
     assert again.to_json_dict()["absorbers"] == j["absorbers"] and again.objective == d.objective
     assert math.isfinite(d.objective)
+
+
+def test_problems_implement_the_design_protocol():
+    """The structure problem, like the battery's and the nonlinear objective, is a DesignProblem."""
+    from rollerbattery.design.problem import DesignProblem
+
+    prob = StructureProblem(load_structure(EXAMPLES / "two_storey_frame.toml"))
+    assert isinstance(prob, DesignProblem)
+    assert prob.absorbers == ("TMD_top", "TMD_first")
+    assert prob.names == ["f_TMD_top", "zeta_TMD_top", "f_TMD_first", "zeta_TMD_first"]
+    X = np.mean(prob.bounds, axis=1)[None, :]
+    values, reasons = prob.evaluate_with_reasons(X)
+    np.testing.assert_array_equal(values, prob.evaluate_batch(X))
+    assert reasons is None and set(prob.absorbers_from_x(X[0])) == set(prob.absorbers)

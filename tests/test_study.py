@@ -27,7 +27,7 @@ def test_parse_speeds():
     assert parse_speeds("0.03, 0.01,0.03").tolist() == [0.01, 0.03]
     assert parse_speeds([0.02]).tolist() == [0.02]
     for bad in ("0.04:0.01:0.001", "0.01:0.02:0", "0:0.02:0.01", "1.5", "a,b", "0.01:0.02", ""):
-        with pytest.raises(ValueError, match="--speeds"):
+        with pytest.raises(ValueError, match="speeds = "):
             parse_speeds(bad)
 
 

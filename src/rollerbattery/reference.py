@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["MODAL_TABLES", "TRANSIT_COLUMNS", "PAPER_SPEED", "tables", "modal_table", "is_paper_speed", "transit_table"]
+
 MODAL_TABLES = {
     "none": "table1_uncontrolled_modes",
     "paper-linear-skew": "table4_modes_with_linear_absorbers_skew",
@@ -53,6 +55,24 @@ def modal_table(absorbers: str) -> dict[str, np.ndarray] | None:
 TRANSIT_COLUMNS = {"none": "uncontrolled", "paper-linear-nonsym": "linear", "paper-nonlinear": "nonlinear"}
 """Which column of Tables 7-8 belongs to each absorber configuration (v_T = 0.025)."""
 
+PAPER_SPEED = 0.025
+"""The vehicle speed v_T of the paper's Tables 7-8 and Figs. 16-21 (nondimensional)."""
+
+
+def is_paper_speed(speed: float) -> bool:
+    """Whether a speed is the paper's 0.025 (to 1e-12), i.e. whether Tables 7-8 apply.
+
+    Parameters
+    ----------
+    speed : float
+        Vehicle speed v_T (nondimensional).
+
+    Returns
+    -------
+    bool
+    """
+    return abs(float(speed) - PAPER_SPEED) < 1e-12
+
 
 def transit_table(absorbers: str) -> dict[str, Any] | None:
     """Paper Mean(|a|) (Table 7) and Max(|a|) (Table 8) at v_T = 0.025 for an absorber configuration.
@@ -73,4 +93,4 @@ def transit_table(absorbers: str) -> dict[str, Any] | None:
         return None
     t7, t8 = tables()["table7_mean_abs_acceleration_v0025"], tables()["table8_peak_abs_acceleration_v0025"]
     return {"points": list(t8["points"]), "mean": np.array(t7[col], dtype=float),
-            "max": np.array(t8[col], dtype=float), "column": col, "speed": 0.025}
+            "max": np.array(t8[col], dtype=float), "column": col, "speed": PAPER_SPEED}

@@ -38,6 +38,7 @@ import functools
 import inspect
 import json
 import math
+import numbers
 import os
 import sys
 import tempfile
@@ -50,8 +51,38 @@ import numpy as np
 from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
 from scipy.stats import qmc
 
+from .options import CHECKPOINT_SUFFIXES, DEOptions
+
+__all__ = ["CHECKPOINT_FORMAT", "EvolutionResult", "check_workers", "evolve", "read_checkpoint", "write_checkpoint"]
+
 CHECKPOINT_FORMAT = "rollerbattery.design.evolution/1"
 _SETTINGS = ("popsize", "mutation", "recombination", "strategy", "seed")
+
+
+def check_workers(workers) -> None:
+    """Refuse a ``workers`` argument of :func:`evolve` that names no way of evaluating a batch.
+
+    Parameters
+    ----------
+    workers : None, int, map-like or executor
+        ``None``, an int >= 1 or -1 (one process per CPU), a callable ``map(func, iterable)`` or an
+        object with a ``.map`` method (an executor, a pool, a ``dask.distributed.Client``).
+
+    Raises
+    ------
+    ValueError
+        For an int other than -1 below 1, e.g. ``workers = 0: must be >= 1 or -1 (one process per CPU)``.
+    TypeError
+        For anything else that is neither an int nor map-like.
+    """
+    if workers is None or hasattr(workers, "map") or (callable(workers) and not isinstance(workers, numbers.Integral)):
+        return
+    if isinstance(workers, numbers.Integral) and not isinstance(workers, bool):
+        if int(workers) >= 1 or int(workers) == -1:
+            return
+        raise ValueError(f"workers = {workers}: must be >= 1 or -1 (one process per CPU)")
+    raise TypeError(f"workers = {workers!r}: must be None, an int, a map-like callable or an object with a "
+                    f".map method; got {type(workers).__name__}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -188,6 +219,7 @@ class _Evaluator:
         self._pool = None
         self._n_chunks = 1
         self._map = None
+        check_workers(workers)
         if workers is None or (isinstance(workers, (int, np.integer)) and not isinstance(workers, bool)
                                and int(workers) == 1):
             self._map = None
@@ -195,8 +227,6 @@ class _Evaluator:
             n = int(workers)
             if n == -1:
                 n = os.cpu_count() or 1
-            if n < 1:
-                raise ValueError(f"workers must be None, a positive int, -1 or a map-like; got {workers!r}")
             self._n_chunks = n
             if n > 1:
                 self._pool = concurrent.futures.ProcessPoolExecutor(max_workers=n)
@@ -204,12 +234,9 @@ class _Evaluator:
         elif hasattr(workers, "map"):
             self._n_chunks = None  # one chunk per member
             self._map = self._map_executor(workers)
-        elif callable(workers):
+        else:  # a map-like callable (check_workers refused anything else)
             self._n_chunks = None
             self._map = lambda func, chunks: [_resolve(r) for r in workers(func, chunks)]
-        else:
-            raise TypeError(f"workers must be None, an int, a map-like callable or an object with a "
-                            f".map method; got {type(workers).__name__}")
 
     @staticmethod
     def _map_executor(ex):
@@ -308,7 +335,7 @@ def _atomic_write(path: Path, write: Callable) -> None:
 
 def _checkpoint_kind(path) -> str:
     suffix = Path(path).suffix.lower()
-    if suffix not in (".npz", ".json"):
+    if suffix not in CHECKPOINT_SUFFIXES:
         raise ValueError(f"checkpoint path must end in .npz or .json, got {str(path)!r}")
     return suffix[1:]
 
@@ -417,6 +444,8 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
         One pair per parameter.
     popsize : int, default 25
         Total number of population members (not scipy's per-parameter multiplier); at least 5.
+        ``popsize``, ``mutation``, ``recombination``, ``generations``, ``seed``, ``checkpoint`` and
+        ``resume`` are validated by :class:`~rollerbattery.design.options.DEOptions`.
     mutation : float or (float, float), default 0.9
         Differential weight F; a pair dithers F per generation, as in scipy.
     recombination : float, default 0.9
@@ -466,7 +495,9 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
     Raises
     ------
     ValueError
-        Bad arguments, an incompatible resume file, or an objective returning the wrong shape.
+        Bad arguments (:class:`~rollerbattery.design.errors.DesignInputError` for the DE settings, naming
+        the parameter and its range), an incompatible resume file, or an objective returning the wrong
+        shape.
     RuntimeError
         If every member of the initial population fails.
     """
@@ -477,14 +508,13 @@ def evolve(objective: Callable, bounds: Sequence[tuple[float, float]], *, popsiz
     if not np.all(np.isfinite(b)) or np.any(b[:, 0] > b[:, 1]):
         raise ValueError("bounds must be finite with low <= high")
     d = b.shape[0]
+    DEOptions(popsize=popsize, generations=generations, mutation=mutation, recombination=recombination,
+              seed=seed, checkpoint=checkpoint, resume=resume)  # raises DesignInputError naming the parameter
+    check_workers(workers)
     popsize = int(popsize)
-    if popsize < 5:
-        raise ValueError(f"popsize must be at least 5 (scipy's strategies need 5 members); got {popsize}")
     if not isinstance(strategy, str):
         raise TypeError("strategy must be one of scipy's strategy names (a str)")
     generations = int(generations)
-    if generations < 0:
-        raise ValueError("generations must be >= 0")
     if names is not None:
         names = tuple(str(n) for n in names)
         if len(names) != d:

@@ -2,215 +2,57 @@
 
 :func:`design_battery` and :func:`design_structure` set up the batched problem
 (:class:`~rollerbattery.design.objectives.LinearAbsorberProblem` or
-:class:`~rollerbattery.design.structure.StructureProblem`), run
-:func:`~rollerbattery.design.evolution.evolve` on it and return a :class:`LinearDesign` holding the
-tuning, the objective of the design, of the uncontrolled system and (battery only) of the paper's
-Table 3 design evaluated in our model.
+:class:`~rollerbattery.design.structure.StructureProblem`, both
+:class:`~rollerbattery.design.problem.DesignProblem`), run it with
+:func:`~rollerbattery.design.problem.run_design` and validated
+:class:`~rollerbattery.design.options.DEOptions`, and return a :class:`LinearDesign` holding the tuning,
+the objective of the design, of the uncontrolled system and (battery only) of the paper's Table 3 design
+evaluated in our model.
 
-Battery bounds (:func:`battery_bounds`, defaults :data:`F_BOUNDS`, :data:`ZETA_BOUNDS`): MODEL_NOTES
-section 5 item 22, f in [0.05, 0.19] for the A absorbers, [0.05, 0.33] for B (widened from 0.19 so
-that Table 3's nonsymmetric B2 = 0.321 lies inside), [0.25, 0.33] for C; zeta in [0.003, 0.07] for
-all. Any of them can be replaced per absorber (``bounds`` of :func:`design_battery`, a mapping or a
-TOML file read by :func:`read_bounds`, the ``--bounds`` option of ``design-linear``). The frequency
-band of the objective (Eq. 8) is ``band`` / ``n_freqs`` (default 0.02..0.40, 1001 points, see
-:func:`~rollerbattery.linear.frc.frequency_grid`); the DE, the paper's Table 3 design and the
-uncontrolled battery are all evaluated on that one grid.
+Battery bounds: :mod:`rollerbattery.design.bounds` (docs/model.md, section "The bounds"), replaced per
+absorber by ``bounds`` of :func:`design_battery` (a mapping or a TOML file). The frequency band of the
+objective (Eq. 8; docs/model.md, section "The band") is ``band`` / ``n_freqs`` (default 0.02..0.40,
+1001 points, see :func:`~rollerbattery.linear.frc.frequency_grid`); the DE, the paper's Table 3 design
+and the uncontrolled battery are all evaluated on that one grid.
 
-Bounds file (``--bounds FILE.toml``): one table per absorber whose range changes, each key optional::
-
-    [A1]
-    f = [0.05, 0.19]      # cycles per unit time, 0 < low < high < 100
-    zeta = [0.003, 0.07]  # fraction, 0 <= low < high < 10
-    [C]
-    f = [0.25, 0.33]
+Every refused input raises :class:`~rollerbattery.design.errors.DesignInputError` before the first
+generation, naming the parameter and its allowed range (``load = 'x': allowed values are skew, nonsym``,
+``popsize = 3: must be >= 5``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from os import PathLike
-from typing import Any, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..linear.frc import FrequencyBandError, frequency_grid
-from ..parameters import ABSORBER_NAMES, ParameterError, Parameters, absorbers_to_toml, preset, read_toml
-from .evolution import EvolutionResult, evolve, read_checkpoint
-from .objectives import LinearAbsorberProblem
+from ..parameters import ParameterError, Parameters, absorbers_to_toml, preset
+from .bounds import battery_bounds
+from .errors import DesignInputError
+from .evolution import EvolutionResult, check_workers
+from .objectives import LinearAbsorberProblem, check_kind
+from .options import LINEAR_DE, DEOptions, resolve_options
+from .problem import run_design
+
+# defined once in .bounds, .options and .problem; importable from here too (the report, older scripts)
+from .bounds import (BOUND_KEYS, F_BOUNDS, ZETA_BOUNDS, check_bounds, default_bounds,  # noqa: E402,F401,I001
+                     param_names, read_bounds)
+from .options import DE_DEFAULTS  # noqa: E402,F401
+from .problem import check_resume  # noqa: E402,F401
+
+__all__ = ["BATTERY_LOADS", "PAPER_PRESET", "LinearDesign", "check_load", "battery_problem", "design_battery",
+           "design_structure", "paper_table3"]
 
 BATTERY_LOADS: tuple[str, ...] = ("skew", "nonsym")
+"""The roller-force distributions of the paper's Section LinOpt."""
+
 PAPER_PRESET = {"skew": "paper-linear-skew", "nonsym": "paper-linear-nonsym"}
 """The paper's Table 3 design for each load case (an absorber preset name)."""
-
-F_BOUNDS = {"A": (0.05, 0.19), "B": (0.05, 0.33), "C": (0.25, 0.33)}
-"""Default f bounds per absorber family (first letter), cycles per unit time (MODEL_NOTES section 5
-item 22, B widened to 0.33)."""
-ZETA_BOUNDS = (0.003, 0.07)
-"""Default zeta bounds of every absorber, a fraction (MODEL_NOTES section 5 item 22)."""
-
-BOUND_KEYS: tuple[str, ...] = ("f", "zeta")
-"""Keys of a per-absorber bounds entry."""
-
-_LIMITS = {"f": (True, 100.0, "0 < low < high < 100 (cycles per unit time)"),
-           "zeta": (False, 10.0, "0 <= low < high < 10 (a fraction)")}
-"""Per key: strict lower limit 0?, upper limit, requirement text; the ranges of
-:class:`~rollerbattery.parameters.Absorber` f and zeta, which every DE member must satisfy."""
-
-DE_DEFAULTS: dict[str, Any] = {"popsize": 25, "mutation": 0.9, "recombination": 0.9, "generations": 350, "seed": 1}
-"""The paper's DE settings (population 25, mutation 0.9, 350 generations), CR = 0.9 and our seed."""
-
-
-def default_bounds(absorbers: Sequence[str] = ABSORBER_NAMES) -> dict[str, dict[str, tuple[float, float]]]:
-    """The default DE bounds {name: {"f": (lo, hi), "zeta": (lo, hi)}} (MODEL_NOTES section 5 item 22).
-
-    Parameters
-    ----------
-    absorbers : sequence of str
-        Absorber sites (A1..A4, B1, B2, C).
-
-    Returns
-    -------
-    dict of str to dict
-        f in cycles per unit time, zeta a fraction.
-    """
-    return {a: {"f": F_BOUNDS[a[0]], "zeta": ZETA_BOUNDS} for a in absorbers}
-
-
-def _check_range(label: str, key: str, value) -> tuple[float, float]:
-    strict, top, text = _LIMITS[key]
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise DesignInputError(f"{label} = {value!r}: need [low, high], two numbers with {text}") from None
-    ok = math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo < hi < top
-    if not ok:
-        raise DesignInputError(f"{label} = [{lo:g}, {hi:g}]: need {text}")
-    return lo, hi
-
-
-def check_bounds(bounds, absorbers: Sequence[str] = ABSORBER_NAMES, *, source: str | None = None
-                 ) -> dict[str, dict[str, tuple[float, float]]]:
-    """Validate per-absorber bounds and lay them over the defaults.
-
-    Parameters
-    ----------
-    bounds : mapping or None
-        {name: {"f": (lo, hi), "zeta": (lo, hi)}}, each absorber and key optional; ``None``: the
-        defaults.
-    absorbers : sequence of str
-        The problem's absorbers (the names allowed in ``bounds``).
-    source : str, optional
-        A file name: messages then read ``FILE: [A1] f = ...`` instead of ``bounds['A1']['f'] = ...``.
-
-    Returns
-    -------
-    dict of str to dict
-        Complete bounds {name: {"f": (lo, hi), "zeta": (lo, hi)}} for every absorber of ``absorbers``.
-
-    Raises
-    ------
-    DesignInputError
-        For an unknown absorber or key, or a range outside 0 < f_lo < f_hi < 100,
-        0 <= zeta_lo < zeta_hi < 10 (the limits of an Absorber); the message names the entry.
-    """
-    out = default_bounds(absorbers)
-    if bounds is None:
-        return out
-    if not isinstance(bounds, Mapping):
-        raise DesignInputError(f"bounds = {bounds!r}: need a mapping {{absorber: {{'f': (lo, hi), 'zeta': (lo, hi)}}}} "
-                               "or a TOML file")
-    for name, entry in bounds.items():
-        where = f"{source}: [{name}]" if source else f"bounds[{name!r}]"
-        if name not in absorbers:
-            raise DesignInputError(f"{where}: unknown absorber; allowed: {', '.join(absorbers)}")
-        if not isinstance(entry, Mapping):
-            raise DesignInputError(f"{where} = {entry!r}: need a table with keys {' and/or '.join(BOUND_KEYS)}")
-        for key, value in entry.items():
-            label = f"{source}: [{name}] {key}" if source else f"bounds[{name!r}][{key!r}]"
-            if key not in BOUND_KEYS:
-                raise DesignInputError(f"{label}: unknown key; allowed: {', '.join(BOUND_KEYS)}")
-            out[name][key] = _check_range(label, key, value)
-    return out
-
-
-def read_bounds(path) -> dict[str, dict[str, tuple[float, float]]]:
-    """Read a bounds file (format in the module docstring), validated; absorbers absent keep the defaults.
-
-    Parameters
-    ----------
-    path : str or Path
-        The TOML file.
-
-    Returns
-    -------
-    dict of str to dict
-        Complete bounds {name: {"f": (lo, hi), "zeta": (lo, hi)}} for the seven absorbers.
-
-    Raises
-    ------
-    DesignInputError
-        If the file cannot be read, is not TOML, or an entry is refused (the message names the file,
-        the table and the key).
-    """
-    try:
-        doc = read_toml(path)
-    except ParameterError as exc:
-        raise DesignInputError(str(exc).replace("parameter file", "bounds file")) from None
-    return check_bounds(doc, ABSORBER_NAMES, source=str(path))
-
-
-def battery_bounds(absorbers: Sequence[str] = ABSORBER_NAMES, bounds=None) -> list[tuple[float, float]]:
-    """DE bounds [(f_lo, f_hi), (zeta_lo, zeta_hi)] per absorber, in the order of x.
-
-    Parameters
-    ----------
-    absorbers : sequence of str
-        Absorber sites (A1..A4, B1, B2, C).
-    bounds : mapping, str or Path, optional
-        Per-absorber replacements of the defaults (see :func:`check_bounds`) or a bounds file
-        (:func:`read_bounds`); default: :data:`F_BOUNDS` and :data:`ZETA_BOUNDS`.
-
-    Returns
-    -------
-    list of (float, float)
-        Length 2 len(absorbers); f in cycles per unit time, zeta a fraction.
-
-    Raises
-    ------
-    DesignInputError
-        For refused bounds (see :func:`check_bounds`).
-    """
-    absorbers = tuple(absorbers)
-    if isinstance(bounds, (str, PathLike)):
-        table = read_bounds(bounds)
-        extra = [a for a in table if a not in absorbers and table[a] != default_bounds((a,))[a]]
-        table = {a: table[a] for a in absorbers}
-        if extra:
-            raise DesignInputError(f"{bounds}: bounds given for {', '.join(extra)}, which the problem does not have "
-                                   f"(its absorbers: {', '.join(absorbers)})")
-    else:
-        table = check_bounds(bounds, absorbers)
-    out: list[tuple[float, float]] = []
-    for a in absorbers:
-        out += [table[a]["f"], table[a]["zeta"]]
-    return out
-
-
-def param_names(absorbers: Sequence[str]) -> list[str]:
-    """Names ``f_<a>``, ``zeta_<a>`` of the parameter vector for absorbers ``absorbers``.
-
-    Parameters
-    ----------
-    absorbers : sequence of str
-        Absorber names, in the order of the parameter vector.
-
-    Returns
-    -------
-    list of str
-    """
-    return [f"{k}_{a}" for a in absorbers for k in ("f", "zeta")]
 
 
 @dataclass(frozen=True)
@@ -280,68 +122,37 @@ class LinearDesign:
         return design_to_toml(self.absorbers)
 
 
-class DesignInputError(ValueError):
-    """A design run was refused before it started (e.g. a checkpoint of another problem)."""
-
-
-def check_resume(problem, bounds, path) -> None:
-    """Refuse a checkpoint written for another problem.
-
-    Re-evaluates the best member of the checkpoint with ``problem`` and compares with its stored
-    objective (the checkpoint's bounds and DE settings are checked by :func:`evolve` itself).
+def check_load(load: str) -> str:
+    """The battery's load case, refused unless one of :data:`BATTERY_LOADS`.
 
     Parameters
     ----------
-    problem : LinearAbsorberProblem or StructureProblem
-        Has ``evaluate_batch``.
-    bounds : sequence of (float, float)
-        The run's bounds.
-    path : str or Path
-        The checkpoint.
+    load : str
+        ``skew`` or ``nonsym``.
+
+    Returns
+    -------
+    str
 
     Raises
     ------
     DesignInputError
-        If the file is not a checkpoint, has other bounds, or its best member's objective differs
-        (relative 1e-9) from the problem's.
+        ``load = 'bogus': allowed values are skew, nonsym``.
     """
-    try:
-        state = read_checkpoint(path)
-    except (OSError, ValueError, KeyError) as exc:
-        raise DesignInputError(f"cannot resume from {path}: not a readable checkpoint ({exc})") from None
-    b = np.asarray(bounds, dtype=float)
-    sb = np.asarray(state["bounds"], dtype=float)
-    if sb.shape != b.shape:
-        raise DesignInputError(f"cannot resume from {path}: it has {sb.shape[0]} parameters, this problem {b.shape[0]}")
-    e = np.asarray(state["population_energies"], dtype=float)
-    k = int(np.argmin(e))
-    if not math.isfinite(e[k]):
-        return
-    x = 0.5 * (sb[:, 0] + sb[:, 1]) + (np.asarray(state["population"][k], dtype=float) - 0.5) * np.abs(sb[:, 1] - sb[:, 0])
-    v = float(problem.evaluate_batch(x[None, :])[0])
-    if not (math.isfinite(v) and abs(v - e[k]) <= 1e-9 * abs(e[k])):
-        raise DesignInputError(f"cannot resume from {path}: it was written for another problem (its best member has "
-                         f"objective {e[k]:.10g} there, {v:.10g} here); check the load, objective, band and structure")
+    if load not in BATTERY_LOADS:
+        raise DesignInputError(f"load = {load!r}: allowed values are {', '.join(BATTERY_LOADS)}")
+    return load
 
 
-def _run(problem, bounds, names, *, popsize, mutation, recombination, generations, seed, workers, checkpoint,
-         resume, progress) -> EvolutionResult:
-    if resume is not None:
-        check_resume(problem, bounds, resume)
-        if checkpoint is None:
-            checkpoint = resume
+def _check_workers(workers) -> None:
     try:
-        return evolve(problem.evaluate_batch, bounds, popsize=popsize, mutation=mutation,
-                      recombination=recombination, generations=generations, seed=seed, workers=workers,
-                      checkpoint=checkpoint, resume=resume, progress=progress, names=names)
-    except ValueError as exc:
-        if str(exc).startswith("cannot resume"):
-            raise DesignInputError(str(exc)) from None
-        raise
+        check_workers(workers)
+    except (TypeError, ValueError) as exc:
+        raise DesignInputError(str(exc)) from None
 
 
 def battery_problem(load: str = "skew", kind: str = "area", params: Parameters | None = None,
-                    freqs=None, *, band=None, n_freqs: int | None = None) -> LinearAbsorberProblem:
+                    freqs=None, *, band=None, n_freqs: int | None = None, bounds=None) -> LinearAbsorberProblem:
     """The battery's design problem: all seven absorbers, the paper's acceleration objective.
 
     Parameters
@@ -358,6 +169,9 @@ def battery_problem(load: str = "skew", kind: str = "area", params: Parameters |
         Band (f0, f1) of Eq. 8, 0 < f0 < f1, cycles per unit time (default 0.02..0.40).
     n_freqs : int, optional
         Points of the uniform grid on ``band``, 2..200000 (default 1001).
+    bounds : mapping, str or Path, optional
+        DE bounds replacing the defaults per absorber, or a bounds file
+        (:func:`~rollerbattery.design.bounds.battery_bounds`).
 
     Returns
     -------
@@ -366,13 +180,17 @@ def battery_problem(load: str = "skew", kind: str = "area", params: Parameters |
     Raises
     ------
     DesignInputError
-        For a bad band or count (the message names it and the allowed range).
+        For a bad load, kind, band, count or bounds (the message names the parameter and the allowed
+        range).
     """
-    if load not in BATTERY_LOADS:
-        raise ValueError(f"unknown load {load!r}; allowed: {', '.join(BATTERY_LOADS)}")
+    check_load(load)
+    try:
+        check_kind(kind)
+    except ValueError as exc:
+        raise DesignInputError(str(exc)) from None
     try:
         return LinearAbsorberProblem(Parameters() if params is None else params, load, kind=kind, freqs=freqs,
-                                     band=band, n_freqs=n_freqs)
+                                     band=band, n_freqs=n_freqs, bounds=bounds)
     except FrequencyBandError as exc:
         raise DesignInputError(str(exc)) from None
 
@@ -392,8 +210,9 @@ def _problem_grid(prob: LinearAbsorberProblem, band, n_freqs) -> None:
 
 
 def design_battery(load: str = "skew", kind: str = "area", params: Parameters | None = None, *,
-                   popsize: int = 25, mutation: float = 0.9, recombination: float = 0.9, generations: int = 350,
-                   seed: int = 1, workers=None, checkpoint=None, resume=None, progress: bool = False,
+                   options: DEOptions | None = None, popsize: int | None = None, mutation: float | None = None,
+                   recombination: float | None = None, generations: int | None = None, seed: int | None = None,
+                   workers=None, checkpoint=None, resume=None, progress: bool = False,
                    problem: LinearAbsorberProblem | None = None, band=None, n_freqs: int | None = None,
                    bounds=None) -> LinearDesign:
     """Tune the battery's seven linear absorbers by Differential Evolution (paper Table 3).
@@ -406,15 +225,15 @@ def design_battery(load: str = "skew", kind: str = "area", params: Parameters | 
         Objective on the acceleration FRCs of the fifteen points.
     params : Parameters, optional
         Model parameters.
-    popsize, mutation, recombination, generations, seed
-        DE settings (see :func:`~rollerbattery.design.evolution.evolve`); the defaults are the
-        paper's (25, 0.9, CR 0.9, 350) and seed 1.
+    options : DEOptions, optional
+        DE settings (default :data:`~rollerbattery.design.options.LINEAR_DE`: the paper's population 25,
+        mutation 0.9, 350 generations, CR 0.9, seed 1).
+    popsize, mutation, recombination, generations, seed, checkpoint, resume
+        Fields of :class:`~rollerbattery.design.options.DEOptions` laid over ``options`` (None: keep
+        it). ``resume`` continues from a checkpoint (checkpointing continues into it unless
+        ``checkpoint`` is given).
     workers : None, int, map-like or dask Client
-        Parallel evaluation of each generation (see ``evolve``).
-    checkpoint : str or Path, optional
-        Checkpoint file (.npz or .json), rewritten every generation.
-    resume : str or Path, optional
-        Checkpoint to continue from (checkpointing continues into it unless ``checkpoint`` is given).
+        Parallel evaluation of each generation (see :func:`~rollerbattery.design.evolution.evolve`).
     progress : bool
         Show a progress bar on stderr.
     problem : LinearAbsorberProblem, optional
@@ -429,8 +248,9 @@ def design_battery(load: str = "skew", kind: str = "area", params: Parameters | 
     bounds : mapping, str or Path, optional
         DE bounds replacing the defaults per absorber, {name: {"f": (lo, hi), "zeta": (lo, hi)}}
         (each absorber and key optional; f in cycles per unit time, 0 < lo < hi < 100; zeta a
-        fraction, 0 <= lo < hi < 10), or a bounds TOML file (module docstring). Default: MODEL_NOTES
-        section 5 item 22 (:data:`F_BOUNDS`, :data:`ZETA_BOUNDS`).
+        fraction, 0 <= lo < hi < 10), or a bounds TOML file (:mod:`rollerbattery.design.bounds`).
+        Default: docs/model.md, section "The bounds" (``F_BOUNDS``, ``ZETA_BOUNDS``); with a
+        prebuilt ``problem``, its bounds.
 
     Returns
     -------
@@ -440,18 +260,21 @@ def design_battery(load: str = "skew", kind: str = "area", params: Parameters | 
     Raises
     ------
     DesignInputError
-        For refused band, bounds or checkpoint (before any DE generation); the message names the
-        parameter and the allowed range.
+        For refused options, load, kind, band, bounds or checkpoint (before any DE generation); the
+        message names the parameter and the allowed range.
     """
+    opts = resolve_options(options, LINEAR_DE, popsize=popsize, mutation=mutation, recombination=recombination,
+                           generations=generations, seed=seed, checkpoint=checkpoint, resume=resume)
+    _check_workers(workers)
+    check_load(load)
     if problem is None:
-        prob = battery_problem(load, kind, params, band=band, n_freqs=n_freqs)
+        prob = battery_problem(load, kind, params, band=band, n_freqs=n_freqs, bounds=bounds)
+        bounds_list = prob.bounds
     else:
         prob = problem
         _problem_grid(prob, band, n_freqs)
-    bounds_list = battery_bounds(prob.absorbers, bounds)
-    evo = _run(prob, bounds_list, param_names(prob.absorbers), popsize=popsize, mutation=mutation,
-               recombination=recombination, generations=generations, seed=seed, workers=workers,
-               checkpoint=checkpoint, resume=resume, progress=progress)
+        bounds_list = prob.bounds if bounds is None else battery_bounds(prob.absorbers, bounds)
+    evo = run_design(prob, opts, bounds=bounds_list, workers=workers, progress=progress)
     table = prob.absorbers_from_x(evo.x)
     paper = prob.evaluate(prob.x_from_absorbers(preset(PAPER_PRESET[load])))
     used = {a: {"f": bounds_list[2 * i], "zeta": bounds_list[2 * i + 1]} for i, a in enumerate(prob.absorbers)}
@@ -461,9 +284,10 @@ def design_battery(load: str = "skew", kind: str = "area", params: Parameters | 
                         band=(float(prob.freqs[0]), float(prob.freqs[-1]), int(prob.freqs.size)), bounds=used)
 
 
-def design_structure(structure, kind: str | None = None, *, popsize: int = 25, mutation: float = 0.9,
-                     recombination: float = 0.9, generations: int = 350, seed: int = 1, workers=None,
-                     checkpoint=None, resume=None, progress: bool = False) -> LinearDesign:
+def design_structure(structure, kind: str | None = None, *, options: DEOptions | None = None,
+                     popsize: int | None = None, mutation: float | None = None, recombination: float | None = None,
+                     generations: int | None = None, seed: int | None = None, workers=None, checkpoint=None,
+                     resume=None, progress: bool = False) -> LinearDesign:
     """Tune the absorbers of a linear structure (TOML file or StructureSpec) by Differential Evolution.
 
     Parameters
@@ -472,6 +296,8 @@ def design_structure(structure, kind: str | None = None, *, popsize: int = 25, m
         The structure.
     kind : {"area", "peak", "h2"}, optional
         Objective; default the file's.
+    options : DEOptions, optional
+        DE settings (default :data:`~rollerbattery.design.options.LINEAR_DE`).
     popsize, mutation, recombination, generations, seed, workers, checkpoint, resume, progress
         As for :func:`design_battery`.
 
@@ -479,13 +305,31 @@ def design_structure(structure, kind: str | None = None, *, popsize: int = 25, m
     -------
     LinearDesign
         ``objective_paper`` is None.
+
+    Raises
+    ------
+    DesignInputError
+        For refused options, a missing structure file, an unknown kind or a foreign checkpoint.
+    StructureError
+        For a refused structure file (the message names the key).
     """
     from .structure import StructureProblem
 
-    prob = structure if isinstance(structure, StructureProblem) else StructureProblem(structure, kind=kind)
-    evo = _run(prob, prob.bounds, param_names(prob.names), popsize=popsize, mutation=mutation,
-               recombination=recombination, generations=generations, seed=seed, workers=workers,
-               checkpoint=checkpoint, resume=resume, progress=progress)
+    opts = resolve_options(options, LINEAR_DE, popsize=popsize, mutation=mutation, recombination=recombination,
+                           generations=generations, seed=seed, checkpoint=checkpoint, resume=resume)
+    _check_workers(workers)
+    if isinstance(structure, (str, PathLike)) and not Path(structure).is_file():
+        raise DesignInputError(f"structure = {structure}: no such file")
+    if isinstance(structure, StructureProblem):
+        prob = structure
+    else:
+        try:
+            prob = StructureProblem(structure, kind=kind)
+        except ParameterError:
+            raise
+        except ValueError as exc:  # an unknown objective kind
+            raise DesignInputError(str(exc)) from None
+    evo = run_design(prob, opts, workers=workers, progress=progress)
     return LinearDesign(absorbers=prob.absorbers_from_x(evo.x), objective=float(evo.fun),
                         objective_uncontrolled=prob.uncontrolled_objective(), objective_paper=None,
                         evolution=evo, kind=prob.kind, load=None)
@@ -503,9 +347,4 @@ def paper_table3(load: str) -> dict[str, dict[str, float]]:
     -------
     dict of str to dict
     """
-    return {n: {"f": a.f, "zeta": a.zeta} for n, a in preset(PAPER_PRESET[load]).items()}
-
-
-__all__ = ["DesignInputError", "BATTERY_LOADS", "BOUND_KEYS", "PAPER_PRESET", "DE_DEFAULTS", "F_BOUNDS", "ZETA_BOUNDS",
-           "battery_bounds", "check_bounds", "default_bounds", "read_bounds", "param_names", "LinearDesign",
-           "check_resume", "battery_problem", "design_battery", "design_structure", "paper_table3"]
+    return {n: {"f": a.f, "zeta": a.zeta} for n, a in preset(PAPER_PRESET[check_load(load)]).items()}

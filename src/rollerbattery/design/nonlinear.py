@@ -32,6 +32,11 @@ Failures: a member whose parameters are out of range, whose integration diverges
 size collapses (at any design speed) gets the objective ``inf`` and its reason (the transit batch's
 status message, with the speed) is recorded in the evolution's ``failures``.
 
+Input: every refused argument of :func:`design_nonlinear` raises
+:class:`~rollerbattery.design.errors.DesignInputError` before the first transit, naming the parameter
+and its allowed range (``speeds = 2.0: allowed range is (0, 1]``, ``popsize = 3: must be >= 5``); the DE
+settings are a :class:`~rollerbattery.design.options.DEOptions`.
+
 The DE's transits use ``Solver(sample_rate=10)`` by default (Gamma differs from the default 20
 samples per unit time by about 1e-5 relative, measured in docs/benchmarks.md); every reported
 Gamma (``gamma``, ``gamma_uncontrolled``, ...) is recomputed with the default solver by
@@ -50,11 +55,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..parameters import ABSORBER_NAMES, Absorber, Parameters, absorbers_to_toml, load_absorbers, preset
-from .evolution import EvolutionResult, evolve
-
-DESIGN_FIELDS: tuple[str, ...] = ("f", "zeta", "xi_k", "xi_d", "x")
-"""The five tuning parameters of one absorber (the transit batch's design-row order)."""
+from ..parameters import (ABSORBER_NAMES, PRESET_NAMES, Absorber, ParameterError, Parameters, absorbers_to_toml,
+                          load_absorbers, preset)
+from ..transit.batch import DESIGN_FIELDS
+from ..transit.status import TransitStatus
+from .errors import DesignInputError
+from .evolution import EvolutionResult, check_workers
+from .options import NONLINEAR_DE, NONLINEAR_GENERATIONS, DEOptions, resolve_options
+from .problem import run_design
 
 LOG_FIELDS: tuple[str, ...] = ("f", "zeta", "x")
 """Fields searched on a log10 scale."""
@@ -70,14 +78,150 @@ AGGREGATES: tuple[str, ...] = ("mean", "max", "max-ratio")
 MULTI_SPEED_AGGREGATE = "max-ratio"
 """Default aggregate of a multi-speed design: the worst Gamma / Gamma_uncontrolled over the speeds."""
 WARM_STARTS: tuple[str, ...] = ("linear", "paper-nonlinear")
-BUDGETS: dict[str, int] = {"quick": 100, "full": 500}
-"""Generations of each ``--budget`` (population 25): quick ~0.5 min, full (the paper's 500) ~2 min on 2 cores."""
+"""Designs that can be placed in the initial population (:func:`warm_start_designs`)."""
 
-DE_DEFAULTS: dict[str, Any] = {"popsize": 25, "mutation": 0.9, "recombination": 0.9, "generations": 500, "seed": 1}
-"""The paper's DE settings (population 25, mutation 0.9, 500 generations), CR = 0.9 and our seed."""
+BUDGETS: dict[str, int] = {"quick": 100, "full": NONLINEAR_GENERATIONS}
+"""Generations of each budget (population 25): quick ~0.5 min, full (the paper's 500) ~2 min on 2 cores."""
 
 DE_SAMPLE_RATE = 10.0
 """Samples per unit time of the DE's transits (the reported Gammas use the default solver)."""
+
+SAMPLE_RATE_RANGE = (0.0, 1e4)
+"""Allowed samples per unit time of the DE's transits (exclusive at both ends)."""
+
+
+# --------------------------------------------------------------------------------------------
+# validation of the inputs (messages name the parameter and its allowed range)
+
+
+def budget_generations(budget: str) -> int:
+    """Generations of a named budget (:data:`BUDGETS`).
+
+    Parameters
+    ----------
+    budget : {"quick", "full"}
+        The budget.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    DesignInputError
+        ``budget = 'huge': allowed values are quick, full``.
+    """
+    if budget not in BUDGETS:
+        raise DesignInputError(f"budget = {budget!r}: allowed values are {', '.join(BUDGETS)}")
+    return BUDGETS[budget]
+
+
+def check_speeds(speeds: Sequence[float] | float) -> tuple[float, ...]:
+    """Design speeds as a tuple, refused unless finite, in (0, 1] and distinct.
+
+    Parameters
+    ----------
+    speeds : float or sequence of float
+        Vehicle speeds v_T (nondimensional).
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    DesignInputError
+        ``speeds = 2.0: allowed range is (0, 1]``, ``speeds = 0.02, 0.02: must be distinct``.
+    """
+    vs = (float(speeds),) if np.isscalar(speeds) else tuple(float(v) for v in speeds)
+    if not vs:
+        raise DesignInputError("speeds = (): give at least one design speed in (0, 1]")
+    for v in vs:
+        if not (math.isfinite(v) and 0 < v <= 1):
+            raise DesignInputError(f"speeds = {v}: allowed range is (0, 1]")
+    if len(set(vs)) != len(vs):
+        raise DesignInputError(f"speeds = {', '.join(f'{v:g}' for v in vs)}: must be distinct")
+    return vs
+
+
+def check_aggregate(aggregate: str) -> str:
+    """The aggregate over design speeds, refused unless one of :data:`AGGREGATES`.
+
+    Parameters
+    ----------
+    aggregate : str
+        ``mean``, ``max`` or ``max-ratio``.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    DesignInputError
+        ``aggregate = 'median': allowed values are mean, max, max-ratio``.
+    """
+    if aggregate not in AGGREGATES:
+        raise DesignInputError(f"aggregate = {aggregate!r}: allowed values are {', '.join(AGGREGATES)}")
+    return aggregate
+
+
+def check_weights(weights: Sequence[float] | None, n_speeds: int) -> tuple[float, ...] | None:
+    """Weights per design speed, refused unless ``n_speeds`` positive finite numbers.
+
+    Parameters
+    ----------
+    weights : sequence of float, optional
+        One weight per speed (None: all 1).
+    n_speeds : int
+        Number of design speeds.
+
+    Returns
+    -------
+    tuple of float or None
+
+    Raises
+    ------
+    DesignInputError
+        ``weights = 1: give 2 positive numbers, one per design speed``.
+    """
+    if weights is None:
+        return None
+    w = np.atleast_1d(np.asarray(weights, dtype=float))
+    if w.shape != (n_speeds,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise DesignInputError(f"weights = {','.join(f'{x:g}' for x in w)}: give {n_speeds} positive numbers, one per "
+                               "design speed")
+    return tuple(float(x) for x in w)
+
+
+def warm_start_designs(warm_start: "str | Sequence[str]") -> tuple[str, ...]:
+    """The designs of a warm start: ``none`` (or empty), ``linear``, ``paper-nonlinear`` or both.
+
+    Parameters
+    ----------
+    warm_start : str or sequence of str
+        A comma-separated string (``"none"``, ``"linear,paper-nonlinear"``) or a sequence of names
+        of :data:`WARM_STARTS`.
+
+    Returns
+    -------
+    tuple of str
+        Distinct names of :data:`WARM_STARTS` (empty: a cold start).
+
+    Raises
+    ------
+    DesignInputError
+        ``warm_start = 'table9': allowed values are none, linear, paper-nonlinear or both, comma-separated``.
+    """
+    if isinstance(warm_start, str):
+        items = [] if warm_start.strip() == "none" else [t.strip() for t in warm_start.split(",")]
+    else:
+        items = [str(t) for t in warm_start]
+    if any(t not in WARM_STARTS for t in items) or len(set(items)) != len(items):
+        shown = warm_start if isinstance(warm_start, str) else list(warm_start)
+        raise DesignInputError(f"warm_start = {shown!r}: allowed values are none, {', '.join(WARM_STARTS)} "
+                               "or both, comma-separated")
+    return tuple(items)
 
 
 # --------------------------------------------------------------------------------------------
@@ -111,7 +255,8 @@ def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[flo
     S = G.shape[-1]
     w = np.ones(S) if weights is None else np.asarray(weights, dtype=float)
     if w.shape != (S,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        raise ValueError(f"weights must be {S} positive numbers, got {list(np.atleast_1d(w))}")
+        raise ValueError(f"weights = {','.join(f'{x:g}' for x in np.atleast_1d(w))}: give {S} positive numbers, "
+                         "one per design speed")
     if how == "mean":
         out = (G * w).sum(axis=-1) / w.sum()
     elif how == "max":
@@ -124,7 +269,7 @@ def aggregate_gamma(gammas: np.ndarray, how: str = "mean", weights: Sequence[flo
             raise ValueError(f"reference must be {S} positive finite Gammas, got {list(np.atleast_1d(g0))}")
         out = (G * w / g0).max(axis=-1)
     else:
-        raise ValueError(f"aggregate {how!r}: allowed values are {', '.join(AGGREGATES)}")
+        raise ValueError(f"aggregate = {how!r}: allowed values are {', '.join(AGGREGATES)}")
     return np.where(np.all(np.isfinite(G), axis=-1), out, np.nan)
 
 
@@ -147,10 +292,16 @@ def default_aggregate(n_speeds: int) -> str:
 # search space
 
 
-def _absorber_table(spec) -> dict[str, Absorber]:
+def _absorber_table(spec, name: str = "from_linear") -> dict[str, Absorber]:
+    """The absorber table of a design given as a table, a preset name or a TOML file (``name`` in messages)."""
     if isinstance(spec, dict):
         return dict(spec)
-    return load_absorbers(spec)
+    if str(spec) not in PRESET_NAMES and not Path(spec).is_file():
+        raise ParameterError(f"{name} = {spec}: no such file")
+    try:
+        return load_absorbers(spec)
+    except ParameterError as exc:
+        raise ParameterError(f"{name} = {spec}: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -193,7 +344,7 @@ class SearchSpace:
         for name, (lo, hi), (a, b) in (("f_range", self.f_range, (0, 100)), ("zeta_range", self.zeta_range, (0, 10)),
                                        ("xi_range", self.xi_range, (-1, 1)), ("x_range", self.x_range, (0, 100))):
             if not (a < lo < hi < b) or not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"{name} = ({lo}, {hi}): need {a} < low < high < {b}")
+                raise ValueError(f"{name} = ({lo:g}, {hi:g}): need {a} < LOW < HIGH < {b}")
         for a in ABSORBER_NAMES:
             for f, (lo, hi) in (("f", self.f_range), ("zeta", self.zeta_range)):
                 v = getattr(self.linear[a], f)
@@ -382,8 +533,22 @@ def search_space(from_linear=None, **options) -> SearchSpace:
     Returns
     -------
     SearchSpace
+
+    Raises
+    ------
+    ParameterError
+        For a linear design that is neither a preset nor a readable file (``from_linear = FILE: ...``).
+    ValueError
+        For refused options (the message names the field) or a linear design outside them or without
+        all seven absorbers (``from_linear = FILE: the linear design lacks absorbers ...``).
     """
-    return SearchSpace(_absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear), **options)
+    table = _absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear)
+    try:
+        return SearchSpace(table, **options)
+    except ValueError as exc:
+        if from_linear is not None and not isinstance(from_linear, dict) and str(exc).startswith("the linear design"):
+            raise ValueError(f"from_linear = {from_linear}: {exc}") from None
+        raise
 
 
 BOX_KEYS: tuple[str, ...] = ("f_factor", "zeta_factor", "f_range", "zeta_range", "xi_range", "x_range")
@@ -449,7 +614,9 @@ class NonlinearObjective:
     """Batched DE objective: Gamma (or its aggregate over speeds) of rows of DE coordinates.
 
     Holds only plain data (parameters as JSON, speeds, solver fields), so it pickles; each process
-    builds its :class:`~rollerbattery.transit.batch.TransitBatch` objects once, on first use.
+    builds its :class:`~rollerbattery.transit.batch.TransitBatch` objects once, on first use. It is a
+    :class:`~rollerbattery.design.problem.DesignProblem` (``bounds``, ``names``,
+    ``evaluate_with_reasons``, ``absorbers_from_x``).
 
     Parameters
     ----------
@@ -469,6 +636,23 @@ class NonlinearObjective:
         Transit solver (default ``Solver(sample_rate=DE_SAMPLE_RATE)``); method ``etd4``.
     threads : int, optional
         Threads of each batch evaluation (default: one per CPU).
+
+    Attributes
+    ----------
+    bounds : ndarray, shape (35, 2)
+        The search box in DE coordinates (:meth:`SearchSpace.bounds`).
+    names : list of str
+        Names of the DE coordinates (:attr:`SearchSpace.search_names`).
+    masses : dict of str to float
+        Absorber masses m_n of the designs (those installed in ``params``).
+
+    Raises
+    ------
+    DesignInputError
+        For refused speeds, aggregate or weights (see :func:`check_speeds`, :func:`check_aggregate`,
+        :func:`check_weights`).
+    ValueError
+        For parameters without all seven absorbers, or a failed uncontrolled transit (``max-ratio``).
     """
 
     def __init__(self, params: Parameters, space: SearchSpace, speeds: Sequence[float] = (DEFAULT_SPEED,),
@@ -480,14 +664,11 @@ class NonlinearObjective:
         if missing:
             raise ValueError(f"params must install all seven absorbers; missing {', '.join(missing)}")
         self.params_json = params.model_dump_json()
+        self.masses = {a: float(params.absorbers[a].mass) for a in ABSORBER_NAMES}
         self.space = space
-        self.speeds = tuple(float(v) for v in speeds)
-        if not self.speeds or not all(0 < v <= 1 for v in self.speeds):
-            raise ValueError(f"speeds must be in (0, 1]; got {list(self.speeds)}")
-        if aggregate not in AGGREGATES:
-            raise ValueError(f"aggregate {aggregate!r}: allowed values are {', '.join(AGGREGATES)}")
-        self.aggregate = aggregate
-        self.weights = None if weights is None else tuple(float(w) for w in weights)
+        self.speeds = check_speeds(speeds)
+        self.aggregate = check_aggregate(aggregate)
+        self.weights = check_weights(weights, len(self.speeds))
         solver = solver or Solver(sample_rate=DE_SAMPLE_RATE)
         self.solver_fields = dataclasses.asdict(solver)
         self.threads = threads
@@ -509,6 +690,30 @@ class NonlinearObjective:
 
     def __getstate__(self) -> dict[str, Any]:
         return dict(self.__dict__)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """The search box in DE coordinates, shape (35, 2) (log10 for f, zeta, x)."""
+        return self.space.bounds()
+
+    @property
+    def names(self) -> list[str]:
+        """Names of the DE coordinates, ``log10_f_A1, log10_zeta_A1, xi_k_A1, ...``."""
+        return self.space.search_names
+
+    def absorbers_from_x(self, x) -> dict[str, Absorber]:
+        """Absorber table of one vector of DE coordinates (the masses of :attr:`masses`).
+
+        Parameters
+        ----------
+        x : array_like, shape (35,)
+            DE coordinates (log10 f, log10 zeta, xi_k, xi_d, log10 x per absorber).
+
+        Returns
+        -------
+        dict of str to Absorber
+        """
+        return self.space.absorbers(self.space.to_rows(np.asarray(x, dtype=float)), self.masses)
 
     def _key(self, speed: float) -> str:
         return hashlib.sha256(f"{self.params_json}|{speed!r}|{sorted(self.solver_fields.items())}".encode()).hexdigest()
@@ -547,13 +752,13 @@ class NonlinearObjective:
         reasons: list[str | None] = [None] * X.shape[0]
         for s, (v, batch) in enumerate(zip(self.speeds, self.batches())):
             r = batch.evaluate(X, threads=self.threads)
-            G[:, s] = np.where(r.status == 0, r.gamma, np.nan)
-            for i in np.flatnonzero(r.status != 0):
+            G[:, s] = np.where(r.status == TransitStatus.SUCCESS, r.gamma, np.nan)
+            for i in np.flatnonzero(r.status != TransitStatus.SUCCESS):
                 if reasons[i] is None:
                     reasons[i] = f"v_T = {v:g}: {r.messages[i]}"
         return G, reasons
 
-    def __call__(self, Z: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+    def evaluate_with_reasons(self, Z: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
         """Objective of DE coordinates: (values (N,), reasons), ``inf`` for failures.
 
         Parameters
@@ -572,6 +777,8 @@ class NonlinearObjective:
             if reasons[i] is None:
                 reasons[i] = "Gamma not finite"
         return np.where(np.isfinite(val), val, np.inf), reasons
+
+    __call__ = evaluate_with_reasons
 
     def evaluate_batch(self, Z: np.ndarray) -> np.ndarray:
         """Objective values only (``inf`` for failures).
@@ -802,10 +1009,6 @@ class NonlinearDesign:
 # the run
 
 
-class DesignInputError(ValueError):
-    """A nonlinear design run was refused before it started (bad option or foreign checkpoint)."""
-
-
 def _masses(params: Parameters, linear: dict[str, Absorber]) -> dict[str, float]:
     return {a: (params.absorbers[a].mass if a in params.absorbers else linear[a].mass) for a in ABSORBER_NAMES}
 
@@ -842,11 +1045,11 @@ def gammas_default_solver(params: Parameters, designs: dict[str, dict[str, Absor
 
 def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] | float = DEFAULT_SPEED, *,
                      aggregate: str | None = None, weights: Sequence[float] | None = None, from_linear=None,
-                     space: SearchSpace | None = None, warm_start: Sequence[str] = (),
-                     popsize: int = 25, mutation: float = 0.9, recombination: float = 0.9, generations: int = 500,
-                     seed: int = 1, workers=None, threads: int | None = None,
-                     sample_rate: float = DE_SAMPLE_RATE, checkpoint=None, resume=None,
-                     progress: bool = False) -> NonlinearDesign:
+                     space: SearchSpace | None = None, warm_start: "str | Sequence[str]" = (),
+                     options: DEOptions | None = None, popsize: int | None = None, mutation: float | None = None,
+                     recombination: float | None = None, generations: int | None = None, seed: int | None = None,
+                     workers=None, threads: int | None = None, sample_rate: float = DE_SAMPLE_RATE,
+                     checkpoint=None, resume=None, progress: bool = False) -> NonlinearDesign:
     """Tune the seven nonlinear absorbers by Differential Evolution on the transit (paper Table 6).
 
     Parameters
@@ -855,7 +1058,7 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
         Model parameters (default: the defaults). Absorber masses: those installed, else the
         linear design's (Table 2).
     speeds : float or sequence of float
-        Design speed(s) v_T (nondimensional, in (0, 1]); default 0.025.
+        Design speed(s) v_T (nondimensional, in (0, 1], distinct); default 0.025.
     aggregate : {"mean", "max", "max-ratio"}, optional
         Combination of Gamma over several speeds (:func:`aggregate_gamma`); default
         :func:`default_aggregate` (``max-ratio`` for several speeds).
@@ -866,22 +1069,24 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
         Table 3 nonsymmetric design. When given, its Gamma is reported as ``gamma_linear_ours``.
     space : SearchSpace, optional
         A ready box (overrides ``from_linear`` for the box).
-    warm_start : sequence of {"linear", "paper-nonlinear"}
-        Designs placed in the initial population; default empty (cold start).
-    popsize, mutation, recombination, generations, seed
-        DE settings (:func:`~rollerbattery.design.evolution.evolve`); defaults the paper's
-        (25, 0.9, CR 0.9, 500) and seed 1.
+    warm_start : str or sequence of {"linear", "paper-nonlinear"}
+        Designs placed in the initial population (:func:`warm_start_designs`); default none (cold
+        start).
+    options : DEOptions, optional
+        DE settings (default :data:`~rollerbattery.design.options.NONLINEAR_DE`: the paper's
+        population 25, mutation 0.9, 500 generations, CR 0.9, seed 1).
+    popsize, mutation, recombination, generations, seed, checkpoint, resume
+        Fields of :class:`~rollerbattery.design.options.DEOptions` laid over ``options`` (None: keep
+        it). ``resume`` continues from a checkpoint (checkpointing continues into it unless
+        ``checkpoint`` is given).
     workers : None, int, map-like or dask Client
         ``None``: each generation is one threaded batch in this process (fastest on one machine).
         Otherwise passed to ``evolve`` (process pool, executor, dask client); the result is the same.
     threads : int, optional
-        Threads per batch evaluation (default: one per CPU).
+        Threads per batch evaluation, >= 1 (default: one per CPU).
     sample_rate : float
-        Samples per unit time of the DE's transits (the reported Gammas use the default solver).
-    checkpoint : str or Path, optional
-        ``.npz`` or ``.json`` file rewritten atomically every generation.
-    resume : str or Path, optional
-        Checkpoint to continue from (checkpointing continues into it unless ``checkpoint`` is given).
+        Samples per unit time of the DE's transits, in (0, 1e4) (the reported Gammas use the default
+        solver).
     progress : bool
         Progress bar (generation, best Gamma, ETA) on stderr.
 
@@ -892,21 +1097,30 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
     Raises
     ------
     DesignInputError
-        Bad options or an incompatible checkpoint.
+        Refused options (the message names the parameter and its allowed range) or an incompatible
+        checkpoint; raised before the first transit, except for a checkpoint of another problem.
     """
     from ..transit.simulate import Solver
-    from .linear import DesignInputError as _LinErr
-    from .linear import check_resume
 
+    opts = resolve_options(options, NONLINEAR_DE, popsize=popsize, mutation=mutation, recombination=recombination,
+                           generations=generations, seed=seed, checkpoint=checkpoint, resume=resume)
+    try:
+        check_workers(workers)
+    except (TypeError, ValueError) as exc:
+        raise DesignInputError(str(exc)) from None
+    if threads is not None and not (isinstance(threads, int) and threads >= 1):
+        raise DesignInputError(f"threads = {threads}: must be >= 1")
+    speeds = check_speeds(speeds)
+    aggregate = default_aggregate(len(speeds)) if aggregate is None else check_aggregate(aggregate)
+    weights = check_weights(weights, len(speeds))
+    warm = warm_start_designs(warm_start)
+    lo, hi = SAMPLE_RATE_RANGE
+    if not (isinstance(sample_rate, (int, float)) and lo < sample_rate < hi):
+        raise DesignInputError(f"sample_rate = {sample_rate}: allowed range (0, 1e4)")
     params = Parameters() if params is None else params
-    speeds = (float(speeds),) if np.isscalar(speeds) else tuple(float(v) for v in speeds)
-    aggregate = default_aggregate(len(speeds)) if aggregate is None else aggregate
     try:
         linear_tab = _absorber_table(DEFAULT_LINEAR if from_linear is None else from_linear)
         space = space or SearchSpace(linear_tab)
-        bad = [w for w in warm_start if w not in WARM_STARTS]
-        if bad:
-            raise ValueError(f"warm_start {bad}: allowed values are {', '.join(WARM_STARTS)}")
         masses = _masses(params, space.linear)
         base = params.with_absorbers({a: Absorber(mass=masses[a], f=space.linear[a].f, zeta=space.linear[a].zeta)
                                       for a in ABSORBER_NAMES})
@@ -914,32 +1128,17 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
                                        threads)
     except ValueError as exc:
         raise DesignInputError(str(exc)) from None
-    bounds = space.bounds()
     init = None
     seeds = {"linear": space.linear, "paper-nonlinear": preset(PAPER_NONLINEAR)}
-    if warm_start:
+    if warm:
         rows = []
-        for w in warm_start:
+        for w in warm:
             r = space.row(seeds[w]).copy()
             r[4::5] = np.clip(r[4::5], *space.x_range)  # x of a linear design is irrelevant
             rows.append(space.from_rows(r))
         init = np.array(rows)
-    if resume is not None:
-        try:
-            check_resume(objective, bounds, resume)
-        except _LinErr as exc:
-            raise DesignInputError(str(exc)) from None
-        if checkpoint is None:
-            checkpoint = resume
-    try:
-        evo = evolve(objective, bounds, popsize=popsize, mutation=mutation,
-                     recombination=recombination, generations=generations, seed=seed, workers=workers,
-                     checkpoint=checkpoint, resume=resume, progress=progress, names=space.search_names, init=init)
-    except ValueError as exc:
-        if str(exc).startswith("cannot resume"):
-            raise DesignInputError(str(exc)) from None
-        raise
-    ours = space.absorbers(space.to_rows(evo.x), masses)
+    evo = run_design(objective, opts, workers=workers, progress=progress, init=init)
+    ours = objective.absorbers_from_x(evo.x)
     designs: dict[str, Any] = {"ours": ours, "uncontrolled": None, "paper_nonlinear": preset(PAPER_NONLINEAR),
                                "paper_linear": preset(DEFAULT_LINEAR)}
     if from_linear is not None:
@@ -947,16 +1146,17 @@ def design_nonlinear(params: Parameters | None = None, speeds: Sequence[float] |
                                               xi_k=linear_tab[a].xi_k, xi_d=linear_tab[a].xi_d, x=linear_tab[a].x)
                                   for a in ABSORBER_NAMES}
     gby = gammas_default_solver(params, designs, speeds)
-    return NonlinearDesign(absorbers=ours, speeds=speeds, aggregate=aggregate,
-                           weights=None if weights is None else tuple(float(w) for w in weights),
+    return NonlinearDesign(absorbers=ours, speeds=speeds, aggregate=aggregate, weights=weights,
                            gamma_by_speed=gby, gamma_objective=float(evo.fun), evolution=evo, space=space,
-                           warm_start=tuple(warm_start), linear_given=from_linear is not None,
+                           warm_start=warm, linear_given=from_linear is not None,
                            params_json=params.model_dump_json())
 
 
-__all__ = ["DESIGN_FIELDS", "LOG_FIELDS", "DEFAULT_SPEED", "DEFAULT_LINEAR", "AGGREGATES", "WARM_STARTS", "BUDGETS",
-           "DE_DEFAULTS", "DE_SAMPLE_RATE", "MULTI_SPEED_AGGREGATE", "aggregate_gamma", "default_aggregate", "SearchSpace", "search_space", "NonlinearObjective",
-           "NonlinearDesign", "DesignInputError", "gammas_default_solver", "design_nonlinear", "BOX_KEYS", "read_box"]
+__all__ = ["LOG_FIELDS", "DEFAULT_SPEED", "DEFAULT_LINEAR", "AGGREGATES", "WARM_STARTS", "BUDGETS", "DE_SAMPLE_RATE",
+           "SAMPLE_RATE_RANGE", "MULTI_SPEED_AGGREGATE", "budget_generations", "check_speeds", "check_aggregate",
+           "check_weights", "warm_start_designs", "aggregate_gamma", "default_aggregate", "SearchSpace",
+           "search_space", "NonlinearObjective", "NonlinearDesign", "gammas_default_solver", "design_nonlinear",
+           "BOX_KEYS", "read_box"]
 
 
 def print_nonlinear_design(design: NonlinearDesign, file=None) -> None:

@@ -6,7 +6,7 @@ of the fifteen output points,
     Lambda = sum_{points} integral_{f_min}^{f_max} |a_point(f)| df,
 
 with |a| = omega^2 sqrt(|X_e1|^2 + |X_e2|^2), the Euclidean norm of the point's complex acceleration
-amplitude (A_e1, A_e2) (MODEL_NOTES section 5 item 21). For a(t) = Re(A e^{i omega t}) it is
+amplitude (A_e1, A_e2) (docs/model.md, section "The objective Λ (Eq. 8)"). For a(t) = Re(A e^{i omega t}) it is
 sqrt(2) times the RMS of |a(t)| over a cycle; it equals max_t |a(t)| when the two components are in
 phase and exceeds it otherwise (by up to sqrt(2)). The integral over the frequency f (cycles per unit
 nondimensional time) is the trapezoid rule on the FRC grid: the band [f0, f1] (default
@@ -14,7 +14,9 @@ nondimensional time) is the trapezoid rule on the FRC grid: the band [f0, f1] (d
 :class:`LinearAbsorberProblem`, ``--band`` of the ``frc`` and ``design-linear`` commands).
 :func:`frc_objective` evaluates it (and a peak and an H2-like variant) on an
 :class:`~rollerbattery.linear.frc.FRCResult`; :class:`LinearAbsorberProblem` evaluates it for
-many absorber tunings x = [f_A1, zeta_A1, ..., f_C, zeta_C] without rebuilding the model.
+many absorber tunings x = [f_A1, zeta_A1, ..., f_C, zeta_C] without rebuilding the model; it is a
+:class:`~rollerbattery.design.problem.DesignProblem` (``bounds``, ``names``, ``evaluate_with_reasons``,
+``absorbers_from_x``).
 """
 
 from __future__ import annotations
@@ -28,15 +30,32 @@ from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, _check_quantity,
                           resolve_freqs, roller_load)
 from ..model.system import POINTS, LinearSystem, System
 from ..parameters import ABSORBER_NAMES, TABLE2_MASSES, Absorber, Parameters
+from .bounds import battery_bounds, param_names
 
 OBJECTIVE_KINDS: tuple[str, ...] = ("area", "peak", "h2")
 """``area``: sum of integrals of the amplitude (paper Eq. 8); ``peak``: largest amplitude;
 ``h2``: sum of integrals of the squared amplitude."""
 
 
-def _check_kind(kind: str) -> str:
+def check_kind(kind: str) -> str:
+    """The objective kind, refused unless one of :data:`OBJECTIVE_KINDS`.
+
+    Parameters
+    ----------
+    kind : str
+        ``area``, ``peak`` or ``h2``.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        ``kind = 'rms': allowed values are area, peak, h2``.
+    """
     if kind not in OBJECTIVE_KINDS:
-        raise ValueError(f"unknown objective kind {kind!r}; allowed: {', '.join(OBJECTIVE_KINDS)}")
+        raise ValueError(f"kind = {kind!r}: allowed values are {', '.join(OBJECTIVE_KINDS)}")
     return kind
 
 
@@ -63,7 +82,7 @@ def objective_from_amplitude(amp: np.ndarray, freqs: np.ndarray, kind: str = "ar
     -------
     float
     """
-    _check_kind(kind)
+    check_kind(kind)
     if kind == "area":
         return float(_trapezoid(amp, freqs).sum())
     if kind == "peak":
@@ -100,7 +119,7 @@ def frc_objective(result: FRCResult, kind: str = "area", quantity: str = "accele
         In (amplitude units) x (cycles per unit time) for ``area``, amplitude units for ``peak``,
         their square x frequency for ``h2``.
     """
-    _check_kind(kind)
+    check_kind(kind)
     _check_quantity(quantity)
     pts = POINTS if points is None else ((points,) if isinstance(points, str) else tuple(points))
     return objective_from_amplitude(result.amplitude(quantity, points=pts), result.freqs, kind)
@@ -144,11 +163,16 @@ class LinearAbsorberProblem:
         Band (f0, f1) of Eq. 8, 0 < f0 < f1, cycles per unit time (default 0.02..0.40).
     n_freqs : int, optional
         Points of the uniform grid on ``band``, 2..200000 (default 1001).
+    bounds : mapping, str or Path, optional
+        DE bounds replacing the defaults per absorber, or a bounds file
+        (:func:`~rollerbattery.design.bounds.battery_bounds`); default docs/model.md, section "The bounds".
 
     Raises
     ------
     FrequencyBandError
         For a bad band or count (see :func:`~rollerbattery.linear.frc.resolve_freqs`).
+    DesignInputError
+        For refused ``bounds``.
 
     Attributes
     ----------
@@ -160,13 +184,17 @@ class LinearAbsorberProblem:
         The grid of the objective (its first and last entries are the band f0, f1).
     n_params : int
         2 n_absorbers; x = [f_1, zeta_1, f_2, zeta_2, ...] (zeta as a fraction).
+    bounds : list of (float, float)
+        DE bounds of x, length n_params (f in cycles per unit time, zeta a fraction).
+    names : list of str
+        Names of the coordinates of x: ``f_A1, zeta_A1, ...``.
     """
 
     def __init__(self, params: Parameters, load="skew", absorbers: Sequence[str] = ABSORBER_NAMES,
                  kind: str = "area", quantity: str = "acceleration", freqs=None,
                  points: Sequence[str] | None = None, F: float = DEFAULT_FORCE, *, band=None,
-                 n_freqs: int | None = None) -> None:
-        self.kind = _check_kind(kind)
+                 n_freqs: int | None = None, bounds=None) -> None:
+        self.kind = check_kind(kind)
         self.quantity = quantity
         self._p = _check_quantity(quantity)
         absorbers = (absorbers,) if isinstance(absorbers, str) else tuple(absorbers)
@@ -175,6 +203,8 @@ class LinearAbsorberProblem:
             raise ValueError(f"absorbers must be distinct names among {', '.join(ABSORBER_NAMES)}; got {absorbers}")
         self.absorbers = absorbers
         self.n_params = 2 * len(absorbers)
+        self.bounds = battery_bounds(absorbers, bounds)
+        self.names = param_names(absorbers)
         self.params = params
         self.masses = np.array([params.absorbers[a].mass if a in params.absorbers else TABLE2_MASSES[a]
                                 for a in absorbers])
@@ -409,6 +439,23 @@ class LinearAbsorberProblem:
             raise ValueError(f"X must have shape (m, {self.n_params}); got {X.shape}")
         return np.array([self.evaluate(x) for x in X])
 
+    def evaluate_with_reasons(self, X) -> tuple[np.ndarray, None]:
+        """:meth:`evaluate_batch` in the form of :class:`~rollerbattery.design.problem.DesignProblem`.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_params)
+            One tuning per row.
+
+        Returns
+        -------
+        values : ndarray, shape (m,)
+            ``inf`` for f <= 0, zeta < 0 or a failed eigen-decomposition.
+        reasons : None
+            No reasons (the evolution records ``objective returned inf``).
+        """
+        return self.evaluate_batch(X), None
+
     def uncontrolled_objective(self) -> float:
         """Objective of the battery without absorbers under the same roller forces (cached)."""
         if self._uncontrolled is None:
@@ -427,4 +474,5 @@ class LinearAbsorberProblem:
                 f"n_freqs={len(self.freqs)}, n_dofs={self.n})")
 
 
-__all__ = ["OBJECTIVE_KINDS", "QUANTITIES", "frc_objective", "objective_from_amplitude", "LinearAbsorberProblem"]
+__all__ = ["OBJECTIVE_KINDS", "QUANTITIES", "check_kind", "frc_objective", "objective_from_amplitude",
+           "LinearAbsorberProblem"]

@@ -43,7 +43,7 @@ File format (all keys; see ``examples/tmd_one_dof.toml``)::
 
 :func:`load_structure` validates a file and raises :class:`StructureError` naming the offending
 key; :class:`StructureProblem` is the batched objective handed to
-:func:`~rollerbattery.design.evolution.evolve`.
+:func:`~rollerbattery.design.evolution.evolve`, a :class:`~rollerbattery.design.problem.DesignProblem`.
 """
 
 from __future__ import annotations
@@ -58,6 +58,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..linear.frc import QUANTITIES, FRCResult
 from ..parameters import ParameterError, read_toml
+from .bounds import param_names
 from .objectives import OBJECTIVE_KINDS
 
 MAX_BAND_POINTS = 200_000
@@ -324,8 +325,12 @@ class StructureProblem:
 
     Attributes
     ----------
-    names : tuple of str
+    absorbers : tuple of str
         Absorber names, in the order of x = [f_1, zeta_1, f_2, zeta_2, ...].
+    names : list of str
+        Names of the coordinates of x: ``f_<absorber>``, ``zeta_<absorber>``.
+    bounds : list of (float, float)
+        DE bounds of x, from the file's absorber tables.
     masses : ndarray, shape (n_absorbers,)
     dofs : tuple of str
         DOFs of the controlled system: the structure DOFs, then the absorber names.
@@ -341,14 +346,15 @@ class StructureProblem:
         self.spec = spec
         self.kind = spec.objective.kind if kind is None else kind
         if self.kind not in OBJECTIVE_KINDS:
-            raise ValueError(f"unknown objective kind {self.kind!r}; allowed: {', '.join(OBJECTIVE_KINDS)}")
+            raise ValueError(f"kind = {self.kind!r}: unknown objective kind; allowed: {', '.join(OBJECTIVE_KINDS)}")
         if method not in ("modal", "direct"):
             raise ValueError(f"unknown method {method!r}; allowed: modal, direct")
         self.method = method
         self.quantity = spec.response.quantity
         self._p = QUANTITIES[self.quantity]
-        self.names = tuple(a.name for a in spec.absorbers)
-        self.n_params = 2 * len(self.names)
+        self.absorbers = tuple(a.name for a in spec.absorbers)
+        self.names = param_names(self.absorbers)
+        self.n_params = 2 * len(self.absorbers)
         self.masses = np.array([a.mass for a in spec.absorbers])
         self.bounds = spec.bounds()
         self.freqs = spec.band.freqs()
@@ -357,10 +363,10 @@ class StructureProblem:
         self._dfh = 0.5 * np.diff(self.freqs)
 
         Ms, Cs, Ks = spec.matrices()
-        ns, na = spec.n, len(self.names)
+        ns, na = spec.n, len(self.absorbers)
         N = ns + na
         self.n = N
-        self.dofs = tuple(spec.dofs) + self.names
+        self.dofs = tuple(spec.dofs) + self.absorbers
         self.M = np.zeros((N, N))
         self.M[:ns, :ns] = Ms
         self.M[ns:, ns:] = np.diag(self.masses)
@@ -400,7 +406,7 @@ class StructureProblem:
         """
         x = self._check_x(x)
         return {n: {"mass": float(m), "f": float(x[2 * k]), "zeta": float(x[2 * k + 1])}
-                for k, (n, m) in enumerate(zip(self.names, self.masses))}
+                for k, (n, m) in enumerate(zip(self.absorbers, self.masses))}
 
     def x_from_absorbers(self, absorbers: dict[str, Any]) -> np.ndarray:
         """Parameter vector of a table {name: {"f", "zeta", ...}} (dicts or objects with ``f``, ``zeta``).
@@ -414,19 +420,19 @@ class StructureProblem:
         -------
         ndarray, shape (n_params,)
         """
-        missing = [n for n in self.names if n not in absorbers]
+        missing = [n for n in self.absorbers if n not in absorbers]
         if missing:
             raise ValueError(f"absorbers {', '.join(missing)} missing from the table")
 
         def get(a, k):
             return a[k] if isinstance(a, dict) else getattr(a, k)
-        return np.array([float(get(absorbers[n], k)) for n in self.names for k in ("f", "zeta")])
+        return np.array([float(get(absorbers[n], k)) for n in self.absorbers for k in ("f", "zeta")])
 
     def _check_x(self, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_params,):
             raise ValueError(f"x must have shape ({self.n_params},) = [f, zeta] per absorber "
-                             f"({', '.join(self.names)}); got {x.shape}")
+                             f"({', '.join(self.absorbers)}); got {x.shape}")
         return x
 
     def matrices(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -547,6 +553,23 @@ class StructureProblem:
             out[ok] = np.where(np.isfinite(vals), vals, np.inf)
         return out
 
+    def evaluate_with_reasons(self, X) -> tuple[np.ndarray, None]:
+        """:meth:`evaluate_batch` in the form of :class:`~rollerbattery.design.problem.DesignProblem`.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_params)
+            One tuning per row.
+
+        Returns
+        -------
+        values : ndarray, shape (m,)
+            ``inf`` for f <= 0, zeta < 0 or failures.
+        reasons : None
+            No reasons (the evolution records ``objective returned inf``).
+        """
+        return self.evaluate_batch(X), None
+
     def _safe_one(self, x: np.ndarray) -> float:
         try:
             return float(self._reduce(self.amplitudes(x[None, :]))[0])
@@ -605,7 +628,7 @@ class StructureProblem:
                          components=(1,) * len(self.outputs), load=self.load.copy(), dofs=self.dofs, method=self.method)
 
     def __repr__(self) -> str:
-        return (f"StructureProblem({self.spec.name!r}, absorbers={self.names}, kind={self.kind!r}, "
+        return (f"StructureProblem({self.spec.name!r}, absorbers={self.absorbers}, kind={self.kind!r}, "
                 f"quantity={self.quantity!r}, n_freqs={len(self.freqs)})")
 
 
@@ -657,8 +680,8 @@ def load_design(path: str | Path, problem: StructureProblem | None = None) -> di
         if not (f > 0 and z >= 0 and math.isfinite(f) and math.isfinite(z)):
             raise StructureError(f"{path}: absorbers.{name}: need f > 0 and zeta >= 0; got f = {f}, zeta = {z}")
         out[name] = {k: float(v) for k, v in t.items()}
-    if problem is not None and set(out) != set(problem.names):
-        raise StructureError(f"{path}: absorbers {sorted(out)} do not match the structure's {list(problem.names)}")
+    if problem is not None and set(out) != set(problem.absorbers):
+        raise StructureError(f"{path}: absorbers {sorted(out)} do not match the structure's {list(problem.absorbers)}")
     return out
 
 

@@ -66,7 +66,7 @@ class TransitGeometry:
         if tuple(self.system.dofs) != tuple(result.dofs):
             raise ValueError("the transit was run with another model (DOFs differ)")
         self.eq = TransitEquations(self.system, result.speed)
-        self.names = tuple(self.eq._gen.BATTERY_POINTS)
+        self.names = self.eq.point_names
         z = np.zeros(self.system.n)
         self.ref = self.eq.points(0.0, z, z, z)[:, 0, :]
         phi = params.geometry.phi_R

@@ -1,4 +1,5 @@
-"""Operating-speed study (issue 7): speed sweeps, admissible speed, sensitivity to mistuning.
+"""Operating-speed study (docs/model.md, section "Operating speeds and the robust design"): speed sweeps,
+admissible speed, sensitivity to mistuning.
 
 * :mod:`.sweep`: :func:`~.sweep.speed_sweep` -- Max(|a|), Mean(|a|) and Gamma of several absorber designs
   at many speeds, evaluated with :class:`~rollerbattery.transit.batch.TransitBatch` in parallel threads;
@@ -9,11 +10,13 @@
 * :mod:`.mistuning`: :func:`~.mistuning.mistuning_study` -- seeded random perturbations of the absorbers'
   stiffness, damping and mass; spread of Gamma and of the peak accelerations.
 
-Every result has ``to_dict()`` (JSON-ready), ``to_netcdf(path)`` and ``plot(path=...)``.
-The command-line front end is :mod:`.commands` (``rollerbattery sweep | admissible-speed | mistuning``).
+Every result has ``to_dict()`` (JSON-ready), ``to_netcdf(path)`` and ``plot(path=...)``. Refused input
+raises ``ValueError`` (or ``ParameterError``) naming the parameter and its allowed range, e.g.
+``samples = 0: allowed range is [1, 100000]``. The command-line front end is :mod:`rollerbattery.cli.study`
+(``rollerbattery sweep | admissible-speed | mistuning``).
 
-The names below are imported lazily, so that the CLI can import this package before numpy (one BLAS
-thread per process, as the other commands).
+The names below are imported lazily, so that importing this package does not import numpy (one BLAS
+thread per process, as the commands set it).
 """
 
 from __future__ import annotations

@@ -42,24 +42,23 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..model.system import POINTS
 from ..parameters import Parameters
-from .designs import Design, design_groups, group_batch, resolve_designs
+from .defaults import DEFAULT_GRID
+from .designs import Design, check_threads, design_groups, group_batch, resolve_designs
 from .sweep import SweepResult, parse_speeds, speed_sweep
 
-__all__ = ["AdmissibleResult", "admissible_speed", "DEFAULT_GRID", "check_points"]
-
-DEFAULT_GRID = "0.005:0.040:0.001"
-"""Default coarse grid of the root search (36 speeds)."""
+__all__ = ["AdmissibleResult", "admissible_speed", "check_points"]
 
 
-def check_points(points: "Sequence[str] | str | None", option: str = "--points") -> list[str] | None:
+
+def check_points(points: "Sequence[str] | str | None", name: str = "points") -> list[str] | None:
     """Validated point names (``None``: all 15).
 
     Parameters
     ----------
     points : sequence of str, str or None
         Names of :data:`~rollerbattery.model.system.POINTS`, or a comma list.
-    option : str
-        Name used in error messages.
+    name : str
+        Parameter name used in error messages.
 
     Returns
     -------
@@ -76,7 +75,7 @@ def check_points(points: "Sequence[str] | str | None", option: str = "--points")
     items = [p for p in items if p]
     bad = [p for p in items if p not in POINTS]
     if bad or not items:
-        raise ValueError(f"{option} {','.join(items) or '(empty)'}: unknown point(s) {', '.join(bad) or '-'}; "
+        raise ValueError(f"{name} = {','.join(items) or '(empty)'}: unknown point(s) {', '.join(bad) or '-'}; "
                          f"allowed: {', '.join(POINTS)}")
     return list(dict.fromkeys(items))
 
@@ -224,7 +223,7 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
     solver : Solver, optional
         Integrator settings (``etd4``).
     threads : int, optional
-        Worker threads (default: the CPU count).
+        Worker threads, >= 1 (default: the CPU count).
     xtol : float
         Absolute speed tolerance of the root search (nondimensional, > 0).
     scales : Scales, optional
@@ -242,14 +241,16 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
     Raises
     ------
     ValueError
-        For a limit that is not positive and finite, unknown points, or a bad grid (fewer than 2 speeds).
+        For a limit that is not positive and finite, unknown points, bad threads or a bad grid (fewer
+        than 2 speeds); the message names the parameter, e.g. ``limit = -1.0: allowed range is (0, inf)``.
     """
     if not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):
-        raise ValueError(f"--limit {limit!r}: allowed range is (0, inf)")
+        raise ValueError(f"limit = {limit!r}: allowed range is (0, inf)")
     if not (math.isfinite(xtol) and xtol > 0):
-        raise ValueError(f"--xtol {xtol!r}: allowed range is (0, inf)")
+        raise ValueError(f"xtol = {xtol!r}: allowed range is (0, inf)")
     if not (math.isfinite(probe_margin) and 0 <= probe_margin < 1):
-        raise ValueError(f"--probe-margin {probe_margin!r}: allowed range is [0, 1)")
+        raise ValueError(f"probe_margin = {probe_margin!r}: allowed range is [0, 1)")
+    check_threads(threads)
     points = check_points(points)
     params = params or Parameters()
     ds_designs = resolve_designs(designs)
@@ -258,7 +259,7 @@ def admissible_speed(designs: "str | Sequence[str | Design]", limit: float, poin
     if sweep is None:
         grid = parse_speeds(speeds)
         if grid.size < 2:
-            raise ValueError(f"--speeds: the coarse grid needs at least 2 speeds, got {grid.size}")
+            raise ValueError(f"speeds = {speeds!r}: the coarse grid needs at least 2 speeds, got {grid.size}")
         sweep = speed_sweep(ds_designs, grid, params, solver, threads)
     v = sweep.speeds
     pk = sweep.peak(points).values  # (D, S)

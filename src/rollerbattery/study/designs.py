@@ -22,13 +22,39 @@ import numpy as np
 
 from ..model.system import POINTS
 from ..parameters import ABSORBER_NAMES, PRESET_NAMES, Absorber, ParameterError, Parameters, load_absorbers
+from ..transit.batch import DESIGN_FIELDS
+from ..transit.status import TransitStatus
 
 __all__ = ["Design", "resolve_designs", "design_groups", "group_batch", "GridOutcome", "evaluate_grid",
-           "ABSORBER_FIELDS"]
+           "check_threads", "ABSORBER_FIELDS"]
 
-ABSORBER_FIELDS: tuple[str, ...] = ("mass", "f", "zeta", "xi_k", "xi_d", "x")
-"""Fields of an absorber stored with a result (``mass`` nondimensional, ``f`` cycles per unit time,
-``zeta`` a fraction, ``xi_k``/``xi_d`` dimensionless, ``x`` a nondimensional stroke)."""
+ABSORBER_FIELDS: tuple[str, ...] = ("mass", *DESIGN_FIELDS)
+"""Fields of an absorber stored with a result: its mass (nondimensional) and the five tuning parameters of
+:data:`rollerbattery.transit.batch.DESIGN_FIELDS` (``f`` cycles per unit time, ``zeta`` a fraction,
+``xi_k``/``xi_d`` dimensionless, ``x`` a nondimensional stroke)."""
+
+
+def check_threads(threads: int | None) -> int | None:
+    """Refuse a thread count below 1 (``None``: one per CPU).
+
+    Parameters
+    ----------
+    threads : int or None
+        Worker threads.
+
+    Returns
+    -------
+    int or None
+
+    Raises
+    ------
+    ValueError
+        ``threads = 0: must be >= 1``.
+    """
+    if threads is not None and not (isinstance(threads, (int, np.integer)) and not isinstance(threads, bool)
+                                    and threads >= 1):
+        raise ValueError(f"threads = {threads}: must be >= 1")
+    return threads
 
 
 @dataclass
@@ -98,12 +124,12 @@ def resolve_designs(specs: "str | Sequence[str | Design | tuple[str, dict]]") ->
     ------
     ParameterError
         For an unknown preset, a missing or invalid file, or an empty list (the message names
-        ``--absorbers``).
+        the parameter ``designs``).
     """
     items = [s.strip() for s in specs.split(",")] if isinstance(specs, str) else list(specs)
     items = [s for s in items if not (isinstance(s, str) and not s)]
     if not items:
-        raise ParameterError("--absorbers: give at least one design (none, "
+        raise ParameterError(f"designs = {specs!r}: give at least one design (none, "
                              f"{', '.join(PRESET_NAMES)} or FILE.toml)")
     out: list[Design] = []
     seen: dict[str, int] = {}
@@ -115,6 +141,9 @@ def resolve_designs(specs: "str | Sequence[str | Design | tuple[str, dict]]") ->
             d = Design(str(label), str(label), dict(table))
         else:
             spec = str(it)
+            if spec != "none" and spec not in PRESET_NAMES and not Path(spec).exists():
+                raise ParameterError(f"designs = {spec!r}: neither a preset (none, {', '.join(PRESET_NAMES)}) "
+                                     "nor a file")
             d = Design(_label(spec), spec, {} if spec == "none" else load_absorbers(spec))
         n = seen.get(d.label, 0) + 1
         seen[d.label] = n
@@ -246,7 +275,8 @@ def evaluate_grid(designs: Sequence[Design], speeds: Sequence[float], params: Pa
     speeds = np.asarray(speeds, dtype=float)
     D, S, P = len(designs), len(speeds), len(POINTS)
     out = GridOutcome(np.full((D, S), np.nan), np.full((D, S, P), np.nan), np.full((D, S, P), np.nan),
-                      np.full((D, S), -1, dtype=np.int64), np.full((D, S), "not run", dtype=object),
+                      np.full((D, S), TransitStatus.NOT_RUN, dtype=np.int64),
+                      np.full((D, S), TransitStatus.NOT_RUN.message(), dtype=object),
                       np.zeros((D, S), dtype=np.int64), 0.0)
     groups = design_groups(designs)
     tasks = [(g, s) for s in np.argsort(speeds, kind="stable") for g in range(len(groups))]

@@ -35,9 +35,10 @@ from ..model.system import POINTS
 from ..parameters import Parameters
 from ..transit.batch import TransitBatch
 from .admissible import check_points
-from .designs import Design, resolve_designs
+from .defaults import MAX_SAMPLES
+from .designs import Design, check_threads, resolve_designs
 
-__all__ = ["MistunedBatch", "MistuningResult", "mistuning_study", "draw_factors", "QUANTITIES",
+__all__ = ["MistunedBatch", "MistuningResult", "mistuning_study", "draw_factors", "check_draws", "QUANTITIES",
            "DISTRIBUTIONS"]
 
 QUANTITIES: tuple[str, ...] = ("stiffness", "damping", "mass")
@@ -101,6 +102,57 @@ class MistunedBatch(TransitBatch):
         return P, reasons
 
 
+def check_draws(n_samples: int, spread: "float | dict[str, float]" = 0.1, distribution: str = "uniform",
+                name: str = "samples") -> dict[str, float]:
+    """Validate the number of samples, the spreads and the distribution of the random factors.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples N, in [1, :data:`MAX_SAMPLES`].
+    spread : float or dict
+        Half-width (uniform) or standard deviation (normal) of e, as a fraction; a dict maps
+        ``stiffness``/``damping``/``mass`` to their own spread (missing ones: 0.1).
+    distribution : {"uniform", "normal"}
+        Law of e.
+    name : str
+        Parameter name of ``n_samples`` in messages (``n_samples`` for :func:`draw_factors`).
+
+    Returns
+    -------
+    dict of str to float
+        The spread of each quantity of :data:`QUANTITIES`.
+
+    Raises
+    ------
+    ValueError
+        The message names the parameter and the allowed range, e.g. ``samples = 0: allowed range is
+        [1, 100000]``, ``spread['mass'] = -0.1: allowed range for uniform is [0, 1)``,
+        ``distribution = 'cauchy': allowed values are uniform, normal``.
+    """
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(f"distribution = {distribution!r}: allowed values are {', '.join(DISTRIBUTIONS)}")
+    if not (isinstance(n_samples, (int, np.integer)) and not isinstance(n_samples, bool)
+            and 1 <= n_samples <= MAX_SAMPLES):
+        raise ValueError(f"{name} = {n_samples!r}: allowed range is [1, {MAX_SAMPLES}]")
+    sp = spread if isinstance(spread, dict) else {q: spread for q in QUANTITIES}
+    bad = [q for q in sp if q not in QUANTITIES]
+    if bad:
+        raise ValueError(f"spread = {spread!r}: unknown quantities {bad}; allowed: {', '.join(QUANTITIES)}")
+    hi = DISTRIBUTIONS[distribution]
+    out = {}
+    for q in QUANTITIES:
+        val = sp.get(q, 0.1)
+        try:
+            val = float(val)
+        except (TypeError, ValueError):
+            val = math.nan
+        if not (math.isfinite(val) and 0 <= val < hi):
+            raise ValueError(f"spread[{q!r}] = {sp.get(q, 0.1)!r}: allowed range for {distribution} is [0, {hi:.4g})")
+        out[q] = val
+    return out
+
+
 def draw_factors(n_samples: int, n_sites: int, spread: "float | dict[str, float]" = 0.1, seed: int = 0,
                  distribution: str = "uniform") -> np.ndarray:
     """Random factors 1 + e of stiffness, damping and mass.
@@ -127,21 +179,11 @@ def draw_factors(n_samples: int, n_sites: int, spread: "float | dict[str, float]
     Raises
     ------
     ValueError
-        For a spread outside [0, 1) (uniform) or [0, 1/3) (normal), an unknown distribution or N < 1.
+        For a spread outside [0, 1) (uniform) or [0, 1/3) (normal), an unknown distribution or N
+        outside [1, :data:`MAX_SAMPLES`] (:func:`check_draws`).
     """
-    if distribution not in DISTRIBUTIONS:
-        raise ValueError(f"--distribution {distribution!r}: allowed values are {', '.join(DISTRIBUTIONS)}")
-    if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
-        raise ValueError(f"--samples {n_samples!r}: allowed range is [1, inf)")
-    sp = spread if isinstance(spread, dict) else {q: spread for q in QUANTITIES}
-    bad = [q for q in sp if q not in QUANTITIES]
-    if bad:
-        raise ValueError(f"spread for unknown quantities {bad}; allowed: {', '.join(QUANTITIES)}")
-    hi = DISTRIBUTIONS[distribution]
-    s = np.array([float(sp.get(q, 0.1)) for q in QUANTITIES])
-    for q, val in zip(QUANTITIES, s):
-        if not (math.isfinite(val) and 0 <= val < hi):
-            raise ValueError(f"--spread ({q}) {val!r}: allowed range for {distribution} is [0, {hi:.4g})")
+    sp = check_draws(n_samples, spread, distribution, name="n_samples")
+    s = np.array([sp[q] for q in QUANTITIES])
     rng = np.random.default_rng(seed)
     if distribution == "uniform":
         e = rng.uniform(-1.0, 1.0, size=(n_samples, n_sites, 3))
@@ -321,7 +363,7 @@ def mistuning_study(design: "str | Design" = "paper-nonlinear", samples: int = 6
     design : str or Design
         A preset name or a TOML design file (not ``none``), or a :class:`Design`.
     samples : int
-        Number of random samples N (>= 1).
+        Number of random samples N, in [1, :data:`MAX_SAMPLES`].
     spread : float or dict
         Fractional spread of the stiffness, damping and mass factors (see :func:`draw_factors`).
     seed : int
@@ -333,7 +375,7 @@ def mistuning_study(design: "str | Design" = "paper-nonlinear", samples: int = 6
     solver : Solver, optional
         Integrator settings (``etd4``).
     threads : int, optional
-        Worker threads (default: the CPU count).
+        Worker threads, >= 1 (default: the CPU count).
     distribution : {"uniform", "normal"}
         Law of the errors.
     points : sequence of str, optional
@@ -348,21 +390,24 @@ def mistuning_study(design: "str | Design" = "paper-nonlinear", samples: int = 6
     Raises
     ------
     ValueError
-        For a design without absorbers, bad spread/samples/seed/distribution or unknown points.
+        For a design without absorbers, bad spread/samples/seed/distribution/speed/threads or unknown
+        points; the message names the parameter and its allowed range (before any transit).
     """
     import xarray as xr
 
     t0 = time.perf_counter()
-    if not (isinstance(seed, (int, np.integer)) and seed >= 0):
-        raise ValueError(f"--seed {seed!r}: allowed range is [0, inf) (an integer)")
+    if not (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0):
+        raise ValueError(f"seed = {seed!r}: allowed range is [0, inf) (an integer)")
+    check_threads(threads)
+    check_draws(samples, spread, distribution)
     points = check_points(points)
     d = design if isinstance(design, Design) else resolve_designs([design])[0]
     if not d.absorbers:
-        raise ValueError("--absorbers none: the mistuning study needs a design with absorbers")
+        raise ValueError(f"design = {d.spec!r}: the mistuning study needs a design with absorbers")
     params = params or Parameters()
     v = float(speed if speed is not None else params.transit.speed)
-    if not (0 < v <= 1):
-        raise ValueError(f"--speed {v!r}: allowed range is (0, 1]")
+    if not (math.isfinite(v) and 0 < v <= 1):
+        raise ValueError(f"speed = {v!r}: allowed range is (0, 1]")
     p = params.with_absorbers(d.absorbers)
     batch = MistunedBatch(p, v, solver)
     sites = list(batch.absorbers)

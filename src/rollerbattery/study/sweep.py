@@ -20,29 +20,23 @@ import numpy as np
 
 from ..model.system import POINTS
 from ..parameters import ABSORBER_NAMES, Parameters
-from .designs import ABSORBER_FIELDS, Design, evaluate_grid, resolve_designs
+from ..transit.status import TransitStatus
+from .defaults import DEFAULT_DESIGNS, DEFAULT_SPEEDS, MAX_SPEEDS, SPEED_RANGE
+from .designs import ABSORBER_FIELDS, Design, check_threads, evaluate_grid, resolve_designs
 
-__all__ = ["SweepResult", "speed_sweep", "parse_speeds", "DEFAULT_SPEEDS", "SPEED_RANGE", "MAX_SPEEDS"]
-
-DEFAULT_SPEEDS = "0.005:0.040:0.0025"
-"""Default sweep: 15 speeds from 0.005 to 0.040 (the paper studies 0.025 alone)."""
-
-SPEED_RANGE = (0.0, 1.0)
-"""Allowed speeds: 0 < v_T <= 1 (as ``transit --speed``)."""
-
-MAX_SPEEDS = 2000
-"""Largest number of speeds of one sweep."""
+__all__ = ["SweepResult", "speed_sweep", "parse_speeds"]
 
 
-def parse_speeds(text: "str | Sequence[float]", option: str = "--speeds") -> np.ndarray:
+
+def parse_speeds(text: "str | Sequence[float]", name: str = "speeds") -> np.ndarray:
     """Speeds from ``START:STOP:STEP`` (STOP included when on the grid) or a comma list.
 
     Parameters
     ----------
     text : str or sequence of float
         ``"0.005:0.040:0.0025"``, ``"0.015,0.025,0.035"`` or numbers.
-    option : str
-        Name used in error messages.
+    name : str
+        Parameter name used in error messages.
 
     Returns
     -------
@@ -52,10 +46,11 @@ def parse_speeds(text: "str | Sequence[float]", option: str = "--speeds") -> np.
     Raises
     ------
     ValueError
-        For malformed text, a non-positive step, or a speed outside (0, 1]; the message names ``option``
-        and the allowed range.
+        For malformed text, a non-positive step, or a speed outside (0, 1]; the message names the
+        parameter and the allowed range, e.g. ``speeds = '1.5': speed 1.5 out of range (...)``.
     """
     rng = "allowed: speeds in (0, 1], START:STOP:STEP with STEP > 0 or a comma list"
+    shown = repr(text) if isinstance(text, str) else repr([float(x) for x in np.ravel(np.asarray(text, dtype=float))])
     if isinstance(text, str):
         s = text.strip()
         try:
@@ -65,27 +60,27 @@ def parse_speeds(text: "str | Sequence[float]", option: str = "--speeds") -> np.
                     raise ValueError
                 a, b, h = parts
                 if not (h > 0 and math.isfinite(h)) or not (math.isfinite(a) and math.isfinite(b)) or b < a:
-                    raise ValueError(f"{option} {text!r}: need STOP >= START and STEP > 0 ({rng})")
+                    raise ValueError(f"{name} = {shown}: need STOP >= START and STEP > 0 ({rng})")
                 n = int(math.floor((b - a) / h + 1e-9)) + 1
                 if n > MAX_SPEEDS:
-                    raise ValueError(f"{option} {text!r}: {n} speeds, at most {MAX_SPEEDS}")
+                    raise ValueError(f"{name} = {shown}: {n} speeds, at most {MAX_SPEEDS}")
                 v = a + h * np.arange(n)
                 v = np.round(v, 12)
             else:
                 v = np.array([float(x) for x in s.split(",") if x.strip()])
         except ValueError as exc:
-            if str(exc).startswith(option):
+            if str(exc).startswith(f"{name} = "):
                 raise
-            raise ValueError(f"{option} {text!r}: not START:STOP:STEP or a comma list of numbers ({rng})") from None
+            raise ValueError(f"{name} = {shown}: not START:STOP:STEP or a comma list of numbers ({rng})") from None
     else:
         v = np.asarray(list(text), dtype=float)
     if v.size == 0:
-        raise ValueError(f"{option} {text!r}: no speeds ({rng})")
+        raise ValueError(f"{name} = {shown}: no speeds ({rng})")
     bad = v[~(np.isfinite(v) & (v > SPEED_RANGE[0]) & (v <= SPEED_RANGE[1]))]
     if bad.size:
-        raise ValueError(f"{option}: speed {bad[0]!r} out of range ({rng})")
+        raise ValueError(f"{name} = {shown}: speed {float(bad[0])!r} out of range ({rng})")
     if v.size > MAX_SPEEDS:
-        raise ValueError(f"{option}: {v.size} speeds, at most {MAX_SPEEDS}")
+        raise ValueError(f"{name} = {shown}: {v.size} speeds, at most {MAX_SPEEDS}")
     return np.unique(v)
 
 
@@ -125,7 +120,7 @@ class SweepResult:
     @property
     def ok(self) -> bool:
         """True when every transit succeeded."""
-        return bool((self.dataset["status"].values == 0).all())
+        return bool((self.dataset["status"].values == TransitStatus.SUCCESS).all())
 
     def peak(self, points: Sequence[str] | None = None):
         """Max(|a|) over the chosen points, per design and speed.
@@ -286,7 +281,7 @@ class SweepResult:
         return plot_sweep(self, kind, points, path)
 
 
-def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-nonsym,paper-nonlinear",
+def speed_sweep(designs: "str | Sequence[str | Design]" = DEFAULT_DESIGNS,
                 speeds: "str | Sequence[float]" = DEFAULT_SPEEDS, params: Parameters | None = None,
                 solver=None, threads: int | None = None,
                 progress: Callable[[int, int], Any] | None = None, client=None) -> SweepResult:
@@ -304,7 +299,7 @@ def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-non
     solver : Solver, optional
         Integrator settings (``etd4``; default ``Solver()``).
     threads : int, optional
-        Worker threads (default: the CPU count).
+        Worker threads, >= 1 (default: the CPU count).
     progress : callable, optional
         ``progress(done, total)`` after each (design group, speed).
     client : dask.distributed.Client, optional
@@ -313,11 +308,17 @@ def speed_sweep(designs: "str | Sequence[str | Design]" = "none,paper-linear-non
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    ValueError
+        For refused speeds or threads, or an unknown design (the message names the parameter).
     """
     import xarray as xr
 
-    ds_designs = resolve_designs(designs)
+    check_threads(threads)
     v = parse_speeds(speeds)
+    ds_designs = resolve_designs(designs)
     params = params or Parameters()
     out = evaluate_grid(ds_designs, v, params, solver, threads, progress, client)
     labels = [d.label for d in ds_designs]

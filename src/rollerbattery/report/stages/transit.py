@@ -1,6 +1,8 @@
 """The transit stages: the vehicle transit without and with absorbers (Tables 7-8, Figs. 16-21).
 
-:func:`transit` runs and caches the transits, which the animation stage draws.
+:func:`transit` runs and caches the transits, which the animation stage draws. The controlled stage
+computes its transits and their Tables 7-8 comparisons with
+:func:`rollerbattery.design.compare.compare_transits`, the implementation of the ``compare`` command.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ import numpy as np
 from ...figures import figures_of_kind
 from ...graphics import pyplot, save
 from ...parameters import Absorber
+from ...reference import PAPER_SPEED, TRANSIT_COLUMNS, is_paper_speed
 from ..runner import Context
 from ..tables import Figure, Row, StageResult, Table
 
@@ -17,15 +20,13 @@ MAX_TOL = 0.30
 """Acceptance tolerance on the uncontrolled Max(|a|) against Table 8, relative (not an independent check:
 theta0 and the pendulum pivot were fitted to that column, docs/model.md items 12 and 16)."""
 
-PAPER_SPEED = 0.025
-"""The speed of the paper's Tables 7-8 and Figs. 16-21."""
-
-TRANSIT_COLUMNS: tuple[tuple[str, str, str], ...] = (
-    ("none", "uncontrolled", "without absorbers"),
-    ("paper-linear-nonsym", "linear", "with the paper's Table 3 linear absorbers (nonsymmetric-load design)"),
-    ("paper-nonlinear", "nonlinear", "with the paper's Table 6 nonlinear absorbers"),
-)
-"""(absorbers, paper column of Tables 7-8, description) of the transits."""
+TRANSIT_DESCRIPTIONS: dict[str, str] = {
+    "none": "without absorbers",
+    "paper-linear-nonsym": "with the paper's Table 3 linear absorbers (nonsymmetric-load design)",
+    "paper-nonlinear": "with the paper's Table 6 nonlinear absorbers",
+}
+"""Description of each transit of :data:`~rollerbattery.reference.TRANSIT_COLUMNS` (absorbers -> Tables 7-8
+column)."""
 
 UNRELIABLE_CELLS: frozenset[tuple[str, str]] = frozenset(
     (col, pt) for col in ("linear", "nonlinear") for pt in ("B1", "B2"))
@@ -77,7 +78,7 @@ def _solver_text() -> str:
 
 
 def _at_paper_speed(ctx: Context) -> bool:
-    return abs(ctx.params.transit.speed - PAPER_SPEED) < 1e-12
+    return is_paper_speed(ctx.params.transit.speed)
 
 
 def _write_transit(ctx: Context, res: StageResult, r, name: str) -> None:
@@ -199,28 +200,32 @@ def transit_controlled(ctx: Context) -> StageResult:
     -------
     StageResult
     """
+    from ...design.compare import TRANSIT_KINDS, DesignEntry, compare_transits
     from ...model.system import POINTS
-    from ...reference import tables, transit_table
+    from ...reference import tables
 
     speed = ctx.params.transit.speed
     at_paper = _at_paper_speed(ctx)
-    unc = transit(ctx.params.with_absorbers(None))
-    runs: list[tuple[str, str, str, object, dict | None]] = []  # (name, paper column, text, result, paper table)
-    configs = [(a, col, text, ctx.params.with_absorbers(a), a) for a, col, text in TRANSIT_COLUMNS[1:]]
+    entries = [DesignEntry(a, a, a, TRANSIT_KINDS[a], col) for a, col in TRANSIT_COLUMNS.items() if a != "none"]
+    described = dict(TRANSIT_DESCRIPTIONS)
     ours_lin = _our_design(ctx, "design_linear", "nonsym")
     if ours_lin is not None:
-        configs.append(("ours-linear-nonsym", "linear", "with our DE linear design (nonsymmetric load)",
-                        ctx.params.with_absorbers(ours_lin), "paper-linear-nonsym"))
+        entries.append(DesignEntry("ours-linear-nonsym", "design_linear", ours_lin, "linear", "linear"))
+        described["ours-linear-nonsym"] = "with our DE linear design (nonsymmetric load)"
     ours_nl = _our_design(ctx, "design_nonlinear")
     if ours_nl is not None:
-        configs.append(("ours-nonlinear", "nonlinear", "with our DE nonlinear design",
-                        ctx.params.with_absorbers(ours_nl), "paper-nonlinear"))
-    for i, (name, col, text, p, paper_key) in enumerate(configs):
-        ctx.progress(i, len(configs) + 2)
-        r = transit(p)
-        if not r.ok:
-            raise RuntimeError(f"transit {text}: {r.message}")
-        runs.append((name, col, text, r, transit_table(paper_key) if at_paper else None))
+        entries.append(DesignEntry("ours-nonlinear", "design_nonlinear", ours_nl, "nonlinear", "nonlinear"))
+        described["ours-nonlinear"] = "with our DE nonlinear design"
+    # the transits at the run's speed (params.transit.speed), from the cache shared with the other stages
+    comp = compare_transits(entries, ctx.params, paper=at_paper, simulate=lambda p, v: transit(p),
+                            progress=lambda i, n: ctx.progress(i, n + 2))
+    unc = comp.uncontrolled.result
+    runs: list[tuple[str, str, str, object, dict | None]] = []  # (name, paper column, text, result, paper table)
+    for e in entries:
+        t = comp.transits[e.label]
+        if not t.result.ok:
+            raise RuntimeError(f"transit {described[e.label]}: {t.result.message}")
+        runs.append((e.label, e.paper_column, described[e.label], t.result, t.paper))
     t8_notes = tables()["table8_peak_abs_acceleration_v0025"].get("notes", "")
     res = StageResult(notes=[
         f"Vehicle speed v_T = {speed:g}; {_solver_text()}. The paper's linear column is its Table 3 "
@@ -232,8 +237,9 @@ def transit_controlled(ctx: Context) -> StageResult:
            f"\u201c{t8_notes}\u201d)." if at_paper else "")])
     if not at_paper:
         res.notes.append(f"The paper's Tables 7-8 are at v_T = {PAPER_SPEED}: no paper column at this speed.")
-    pu = transit_table("none") if at_paper else None
+    pu = None if comp.paper is None else comp.paper["uncontrolled"]
     for name, col, text, r, paper in runs:
+        t = comp.transits[name]
         for key, ref, what in (("max", "Table 8", "peak accelerations Max(|a|)"),
                                ("mean", "Table 7", "mean accelerations Mean(|a|)")):
             rows = []
@@ -242,8 +248,8 @@ def transit_controlled(ctx: Context) -> StageResult:
                 pv = None if paper is None else float(paper[key][k])
                 bad = key == "max" and (col, pt) in UNRELIABLE_CELLS and paper is not None
                 rows.append(Row(f"{pt}: {'Max' if key == 'max' else 'Mean'}(|a|)" + (" \u2020" if bad else ""), pv, ours,
-                                extra={"ours / uncontrolled": f"{ours / getattr(unc, key)[k]:.2f}",
-                                       "paper / uncontrolled": "" if pv is None else f"{pv / pu[key][k]:.2f}",
+                                extra={"ours / uncontrolled": f"{t.ratio[key][k]:.2f}",
+                                       "paper / uncontrolled": "" if pv is None else f"{t.paper_ratio[key][k]:.2f}",
                                        "paper cell": "unreliable (repeats A1/A2)" if bad else ""}))
             note = (f"Paper column: the {col} column of {ref}"
                     + (f", i.e. the paper's own {col} design: ours is a different design" if name.startswith("ours")
@@ -255,10 +261,12 @@ def transit_controlled(ctx: Context) -> StageResult:
         _write_transit(ctx, res, r, name.replace("-", "_"))
     g_rows = [Row("\u0393 without absorbers", None, unc.gamma)]
     for name, col, text, r, _ in runs:
-        g_rows.append(Row(f"\u0393 {text}", None, r.gamma, extra={"ratio to uncontrolled": f"{r.gamma / unc.gamma:.3f}"}))
+        ratio = comp.gamma_ratio(name)
+        g_rows.append(Row(f"\u0393 {text}", None, r.gamma,
+                          extra={"ratio to uncontrolled": "n/a" if ratio is None else f"{ratio:.3f}"}))
     res.tables.append(Table("Objective \u0393 (Eq. 9) of each transit", g_rows, extra_columns=("ratio to uncontrolled",),
                             note="The paper prints no \u0393 (only the convergence of its normalized history, Fig. 15)."))
-    ctx.progress(len(configs), len(configs) + 2)
+    ctx.progress(len(entries), len(entries) + 2)
 
     by = {name: r for name, _, _, r, _ in runs}
     nl = by["paper-nonlinear"]
@@ -293,7 +301,7 @@ def transit_controlled(ctx: Context) -> StageResult:
         "Tables 7-8 as a figure: Max(|a|) (top) and Mean(|a|) (bottom) at the 15 points; filled markers ours, "
         "open markers the paper's, red uncontrolled, blue linear (Table 3 nonsymmetric), black nonlinear (Table 6)."),
         "Table 8"))
-    ctx.progress(len(configs) + 2, len(configs) + 2)
+    ctx.progress(len(entries) + 2, len(entries) + 2)
     res.data = {"speed": speed, "gamma_uncontrolled": unc.gamma,
                 **{name: {"gamma": r.gamma, "points": r.table(), "paper_column": col, "description": text,
                           "counts": r.counts} for name, col, text, r, _ in runs}}
@@ -374,4 +382,5 @@ def _plot_point_summary(unc, runs, paper_unc, path) -> None:
     save(fig, path, dpi=100)
 
 
-__all__ = ["ACCEL_FIGURES", "CYCLE_FIGURES", "MAX_TOL", "PAPER_SPEED", "TRANSIT_COLUMNS", "UNRELIABLE_CELLS", "transit", "transit_controlled", "transit_uncontrolled"]
+__all__ = ["ACCEL_FIGURES", "CYCLE_FIGURES", "MAX_TOL", "TRANSIT_DESCRIPTIONS", "UNRELIABLE_CELLS", "transit",
+           "transit_controlled", "transit_uncontrolled"]

@@ -1,8 +1,8 @@
 """Commands of the operating-speed study: ``rollerbattery sweep | admissible-speed | mistuning``.
 
-Registered on the main typer app by :func:`register` (called from :mod:`rollerbattery.cli`). Bad input
-exits with status 2 and a message naming the option and its allowed range; a failed transit exits 1 after
-the output.
+The library (:mod:`rollerbattery.study`) validates every value and names the parameter in its message
+(``samples = 0: allowed range is [1, 100000]``); these commands print it with the flag instead
+(``--samples 0: ...``) and exit 2. A failed transit exits 1 after the output.
 """
 
 from __future__ import annotations
@@ -14,31 +14,34 @@ from typing import Annotated, Optional
 
 import typer
 
-__all__ = ["register"]
+from ..study.defaults import DEFAULT_DESIGNS, DEFAULT_GRID, DEFAULT_SPEEDS, MAX_SAMPLES
+from .common import EXIT_FAILED, JsonOpt, ParamsOpt, dask_client, fail, load_params, one_blas_thread, refused
 
-_DEFAULT_DESIGNS = "none,paper-linear-nonsym,paper-nonlinear"
-_ParamsOpt = Annotated[Optional[Path], typer.Option("--params", help="TOML file laid over the default parameters.")]
-_JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+__all__ = ["sweep_cmd", "admissible_cmd", "mistuning_cmd", "UNITS"]
+
+UNITS: tuple[str, ...] = ("nondim", "si")
+"""Units of ``--limit``: nondimensional (L_b omega_c^2) or m/s^2 (with the three scales)."""
+
+_STUDY_FLAGS = {name: "--" + name.replace("_", "-") for name in
+                ("speeds", "points", "threads", "limit", "xtol", "probe_margin", "samples", "seed", "speed",
+                 "distribution", "beam_length", "bending_stiffness", "mass_per_length")}
+_STUDY_FLAGS.update({"designs": "--absorbers", "solver rtol": "--rtol"})
+"""Library parameter -> flag of the study commands."""
+
 _ThreadsOpt = Annotated[Optional[int], typer.Option("--threads", help="worker threads (>= 1; default: CPU count)")]
 _RtolOpt = Annotated[float, typer.Option("--rtol", help="relative tolerance of the transit integrator, (0, 1)")]
 _PointsOpt = Annotated[Optional[str], typer.Option(
     "--points", help="comma list of points for the peak (P1..P8, A1..A4, B1, B2, C; default all 15)")]
 
 
-def _common(params: Optional[Path], rtol: float, threads: Optional[int]):
+def _common(params: Optional[Path], rtol: float):
     """Parameters and solver of a study command (exits 2 on bad input)."""
-    from ..cli import _fail, _load, _one_blas_thread
-
-    _one_blas_thread()
-    if threads is not None and threads < 1:
-        _fail(f"--threads {threads}: allowed range is [1, inf)")
-    p = _load(params, None)
+    one_blas_thread()
+    p = load_params(params)
     from ..transit.simulate import Solver
 
-    try:
+    with refused(_STUDY_FLAGS):
         solver = Solver(rtol=rtol)
-    except ValueError as exc:
-        _fail(str(exc).replace("solver rtol", "--rtol"))
     return p, solver
 
 
@@ -49,39 +52,35 @@ def _fmt(x) -> str:
 def sweep_cmd(
     speeds: Annotated[str, typer.Option(
         "--speeds", help="START:STOP:STEP (STOP included) or a comma list, nondimensional v_T in (0, 1]")
-    ] = "0.005:0.040:0.0025",
+    ] = DEFAULT_SPEEDS,
     absorbers: Annotated[str, typer.Option(
         "--absorbers", help="comma list: none, paper-linear-skew, paper-linear-nonsym, paper-nonlinear, FILE.toml")
-    ] = _DEFAULT_DESIGNS,
+    ] = DEFAULT_DESIGNS,
     out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the sweep (xarray Dataset)")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figures")] = None,
     points: _PointsOpt = None,
-    as_json: _JsonOpt = False,
+    as_json: JsonOpt = False,
     threads: _ThreadsOpt = None,
     rtol: _RtolOpt = 4e-3,
     scheduler: Annotated[Optional[str], typer.Option(
         "--scheduler", help="dask.distributed scheduler address, e.g. tcp://HOST:8786 (instead of local threads)")] = None,
-    params: _ParamsOpt = None,
+    params: ParamsOpt = None,
 ) -> None:
     """Transit of several absorber designs over a range of speeds: peak Max|a| and Gamma per design and speed."""
-    from ..cli import _fail
+    p, solver = _common(params, rtol)
+    from ..study.admissible import check_points
+    from ..study.designs import check_threads, resolve_designs
+    from ..study.sweep import parse_speeds, speed_sweep
 
-    p, solver = _common(params, rtol, threads)
-    from .admissible import check_points
-    from .designs import resolve_designs
-    from .sweep import parse_speeds, speed_sweep
-
-    try:
+    with refused(_STUDY_FLAGS):  # refuse everything before connecting to a scheduler
         v = parse_speeds(speeds)
         designs = resolve_designs(absorbers)
         pts = check_points(points)
-    except ValueError as exc:
-        _fail(str(exc))
-    from ..cli import _dask_client
-
-    client = _dask_client(scheduler)
+        check_threads(threads)
+    client = dask_client(scheduler)
     try:
-        res = speed_sweep(designs, v, p, solver, threads, client=client)
+        with refused(_STUDY_FLAGS):
+            res = speed_sweep(designs, v, p, solver, threads, client=client)
     finally:
         if client is not None:
             client.close()
@@ -126,7 +125,7 @@ def sweep_cmd(
         if out is not None:
             typer.echo(f"wrote {out}")
     if not res.ok:
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_FAILED)
 
 
 def admissible_cmd(
@@ -140,51 +139,44 @@ def admissible_cmd(
         "--mass-per-length", help="rho A_b (kg/m), for --units si")] = None,
     points: _PointsOpt = None,
     absorbers: Annotated[str, typer.Option(
-        "--absorbers", help="comma list of designs (none is added as the reference)")] = _DEFAULT_DESIGNS,
+        "--absorbers", help="comma list of designs (none is added as the reference)")] = DEFAULT_DESIGNS,
     speeds: Annotated[str, typer.Option(
         "--speeds", help="coarse grid bracketing the crossings: START:STOP:STEP or a comma list (>= 2 speeds)")
-    ] = "0.005:0.040:0.001",
+    ] = DEFAULT_GRID,
     xtol: Annotated[float, typer.Option("--xtol", help="speed tolerance of the root search (> 0)")] = 1e-6,
     probe_margin: Annotated[float, typer.Option(
         "--probe-margin", help="probe grid maxima within this fraction under the limit for excursions "
                                "between grid speeds, [0, 1); 0: off")] = 0.1,
     out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file (coarse sweep + admissible speeds)")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figure")] = None,
-    as_json: _JsonOpt = False,
+    as_json: JsonOpt = False,
     threads: _ThreadsOpt = None,
     rtol: _RtolOpt = 4e-3,
-    params: _ParamsOpt = None,
+    params: ParamsOpt = None,
 ) -> None:
     """Largest speed at which each design keeps Max|a| under a limit (root search), and its gain over none."""
-    from ..cli import _fail
-
-    p, solver = _common(params, rtol, threads)
-    if units not in ("nondim", "si"):
-        _fail(f"--units {units!r}: allowed values are nondim, si")
-    if not (math.isfinite(limit) and limit > 0):
-        _fail(f"--limit {limit}: allowed range is (0, inf)")
+    p, solver = _common(params, rtol)
+    # --units chooses how the limit reaches the library (which takes it nondimensional): this command's choice
+    if units not in UNITS:
+        fail(f"--units {units!r}: allowed values are {', '.join(UNITS)}")
     scales = None
     given = {"--beam-length": beam_length, "--bending-stiffness": bending_stiffness,
              "--mass-per-length": mass_per_length}
     if units == "si" or any(x is not None for x in given.values()):
         missing = [k for k, x in given.items() if x is None]
         if missing:
-            _fail(f"{', '.join(missing)}: needed with --units si (or with the other scales); "
-                  "allowed range: > 0, finite")
+            fail(f"{', '.join(missing)}: needed with --units si (or with the other scales); "
+                 "allowed range: > 0, finite")
         from ..units import Scales
 
-        try:
+        with refused(_STUDY_FLAGS, errors=(TypeError, ValueError)):
             scales = Scales(beam_length, bending_stiffness, mass_per_length)
-        except (TypeError, ValueError) as exc:
-            _fail("--" + str(exc).replace("_", "-"))
     limit_nd = float(scales.from_si(limit, "acceleration")) if units == "si" else float(limit)
-    from .admissible import admissible_speed
+    from ..study.admissible import admissible_speed
 
-    try:
+    with refused(_STUDY_FLAGS, given={"limit": f"{limit}"}):
         res = admissible_speed(absorbers, limit_nd, points, speeds, p, solver, threads, xtol, scales,
                                probe_margin=probe_margin)
-    except ValueError as exc:
-        _fail(str(exc))
     if out is not None:
         res.to_netcdf(out)
     if plot is not None:
@@ -213,14 +205,14 @@ def admissible_cmd(
         if out is not None:
             typer.echo(f"wrote {out}")
     if not res.sweep.ok:
-        raise typer.Exit(1)
+        raise typer.Exit(EXIT_FAILED)
 
 
 def mistuning_cmd(
     absorbers: Annotated[str, typer.Option(
         "--absorbers", help="design: paper-linear-skew | paper-linear-nonsym | paper-nonlinear | FILE.toml")
     ] = "paper-nonlinear",
-    samples: Annotated[int, typer.Option("--samples", help="number of random samples N (1..100000)")] = 64,
+    samples: Annotated[int, typer.Option("--samples", help=f"number of random samples N (1..{MAX_SAMPLES})")] = 64,
     spread: Annotated[float, typer.Option(
         "--spread", help="fractional error of k, d and m: half-width (uniform) or sd (normal), 0.1 = +/-10 %")] = 0.1,
     stiffness_spread: Annotated[Optional[float], typer.Option("--stiffness-spread", help="override for k")] = None,
@@ -234,35 +226,23 @@ def mistuning_cmd(
     points: _PointsOpt = None,
     out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file (samples and outcomes)")] = None,
     plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figure")] = None,
-    as_json: _JsonOpt = False,
+    as_json: JsonOpt = False,
     threads: _ThreadsOpt = None,
     rtol: _RtolOpt = 4e-3,
-    params: _ParamsOpt = None,
+    params: ParamsOpt = None,
 ) -> None:
     """Spread of Gamma and of the peak accelerations when the absorbers' k, d and m deviate randomly."""
-    from ..cli import _fail
-
-    p, solver = _common(params, rtol, threads)
-    if not 1 <= samples <= 100_000:
-        _fail(f"--samples {samples}: allowed range is [1, 100000]")
-    if seed < 0:
-        _fail(f"--seed {seed}: allowed range is [0, inf)")
-    if speed is not None and not (math.isfinite(speed) and 0 < speed <= 1):
-        _fail(f"--speed {speed}: allowed range is (0, 1]")
+    p, solver = _common(params, rtol)
     sp = {"stiffness": spread, "damping": spread, "mass": spread}
+    flags = {**_STUDY_FLAGS, "design": "--absorbers"}
     for q, val in (("stiffness", stiffness_spread), ("damping", damping_spread), ("mass", mass_spread)):
+        flags[f"spread[{q!r}]"] = "--spread" if val is None else f"--{q}-spread"  # the option the user gave
         if val is not None:
             sp[q] = val
-    from .mistuning import mistuning_study
+    from ..study.mistuning import mistuning_study
 
-    try:
+    with refused(flags):
         res = mistuning_study(absorbers, samples, sp, seed, speed, p, solver, threads, distribution, points)
-    except ValueError as exc:
-        msg = str(exc)
-        for q in ("stiffness", "damping", "mass"):  # name the option the user gave
-            if f"--spread ({q})" in msg and sp[q] != spread:
-                msg = msg.replace(f"--spread ({q})", f"--{q}-spread")
-        _fail(msg)
     if out is not None:
         res.to_netcdf(out)
     if plot is not None:
@@ -297,17 +277,4 @@ def mistuning_cmd(
         if out is not None:
             typer.echo(f"wrote {out}")
     if int(res.dataset.attrs["nominal_status"]) != 0 or (res.dataset["status"].values != 0).any():
-        raise typer.Exit(1)
-
-
-def register(app: typer.Typer) -> None:
-    """Add the study commands to the CLI.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``rollerbattery`` application.
-    """
-    app.command("sweep")(sweep_cmd)
-    app.command("admissible-speed")(admissible_cmd)
-    app.command("mistuning")(mistuning_cmd)
+        raise typer.Exit(EXIT_FAILED)

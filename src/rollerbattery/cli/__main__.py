@@ -1,0 +1,5 @@
+"""``python -m rollerbattery.cli``: the console entry point."""
+
+from . import main
+
+main()

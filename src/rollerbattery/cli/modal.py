@@ -1,0 +1,69 @@
+"""Command ``modal``: natural frequencies, damping ratios and mode shapes beside the paper's Tables 1, 4, 5."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from .. import parameters as _params
+from .common import EXIT_FAILED, AbsorbersOpt, JsonOpt, ParamsOpt, fail, refused
+
+__all__ = ["modal"]
+
+
+def modal(
+    absorbers: AbsorbersOpt = "none",
+    modes: Annotated[Optional[int], typer.Option("--modes", help="number of modes (default 9, or 16 with absorbers)")] = None,
+    as_json: JsonOpt = False,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for mode-shape figures (Figs. 5-7)")] = None,
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the modal result")] = None,
+    params: ParamsOpt = None,
+) -> None:
+    """Natural frequencies, damping ratios and mode shapes beside the paper's Tables 1, 4, 5."""
+    t0 = time.perf_counter()
+    n = modes if modes is not None else (9 if absorbers == "none" else 16)
+    from ..report import modal_report
+
+    with refused(errors=(_params.ParameterError,)):
+        try:
+            result, system, rows, table = modal_report(absorbers, n, params)
+        except _params.ParameterError:
+            raise
+        except ValueError as exc:  # accepted values the eigen-solver cannot handle (numpy's LinAlgError included)
+            fail(f"modal analysis failed: {exc}", code=EXIT_FAILED)
+    if out is not None:
+        result.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        for m in (1, 2, 8):
+            if m <= result.n_modes:
+                result.plot(modes=(m,), system=system, path=plot / f"mode{m}.png")
+    if as_json:
+        d = result.to_dict()
+        for mode in d["modes"]:
+            mode.pop("shape")
+        d["paper_table"] = table
+        d["comparison"] = rows
+        d["wall_s"] = time.perf_counter() - t0
+        d = json.loads(json.dumps(d), parse_constant=lambda _: None)  # NaN (e.g. an overdamped mode's) as null
+        typer.echo(json.dumps(d, indent=1))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    dom = result.dominant()
+    tab = Table(title=f"Modes, absorbers: {absorbers}" + (f" (paper: {table})" if table else ""))
+    for c in ("mode", "f", "f paper", "diff", "zeta %", "zeta % paper", "diff pp", "modal mass", "dominant"):
+        tab.add_column(c, justify="right")
+    for k, row in enumerate(rows):
+        fp = row.get("f_paper")
+        tab.add_row(str(k + 1), f"{row['f']:.4f}", "" if fp is None else f"{fp:.3f}",
+                    "" if fp is None else f"{100 * row['f_rel_diff']:+.1f} %", f"{100 * row['zeta']:.2f}",
+                    "" if fp is None else f"{100 * row['zeta_paper']:.2f}",
+                    "" if fp is None else f"{row['zeta_diff_pp']:+.2f}", f"{result.modal_mass[k]:.3g}", dom[k])
+    Console(width=130).print(tab)
+    typer.echo("modal mass: max-normalized shapes (the paper's normalization is unknown; not compared)")

@@ -1,0 +1,133 @@
+"""Commands ``transit`` (one vehicle transit, paper Tables 7-8, Figs. 16-21) and ``cycle`` (Figs. 3-4)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from .. import parameters as _params
+from .common import EXIT_FAILED, EXIT_OK, AbsorbersOpt, ParamsOpt, fail, load_params, refused
+
+__all__ = ["transit", "cycle"]
+
+_SOLVER_FLAGS = {"solver method": "--method", "solver rtol": "--rtol", "solver sample_rate": "--sample-rate"}
+"""The :class:`~rollerbattery.transit.simulate.Solver` fields in its messages -> flags."""
+
+
+def transit(
+    speed: Annotated[Optional[float], typer.Option("--speed", help="vehicle speed v_T (nondimensional, > 0)")] = None,
+    absorbers: AbsorbersOpt = "none",
+    out: Annotated[Optional[Path], typer.Option("--out", help="netCDF file for the time histories")] = None,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="directory for the figures (Figs. 16-21)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON instead of a table")] = False,
+    method: Annotated[str, typer.Option("--method", help="integrator: etd4 | bs3")] = "etd4",
+    rtol: Annotated[float, typer.Option("--rtol", help="relative tolerance of the local error, (0, 1)")] = 4e-3,
+    sample_rate: Annotated[float, typer.Option("--sample-rate", help="recorded samples per unit time")] = 20.0,
+    params: ParamsOpt = None,
+) -> None:
+    """Simulate one vehicle transit; Mean and Max |a| at the 15 points beside the paper's Tables 7-8."""
+    t0 = time.perf_counter()
+    # the transit library (rollerbattery.transit) accepts any speed > 0; this command keeps the paper's range
+    if speed is not None and not (speed > 0 and speed <= 1):
+        fail(f"--speed {speed}: allowed range is (0, 1]")
+    p = load_params(params, absorbers)
+    from ..reference import is_paper_speed, transit_table
+    from ..transit.simulate import Solver, simulate_transit
+
+    with refused(_SOLVER_FLAGS):
+        solver = Solver(method=method, rtol=rtol, sample_rate=sample_rate)
+    with refused():  # refused settings, e.g. a transit window too long to record
+        res = simulate_transit(p, speed, solver)
+    wall = time.perf_counter() - t0
+    v = res.speed
+    paper = transit_table(absorbers) if (params is None and is_paper_speed(v)) else None
+    if out is not None:
+        res.to_netcdf(out)
+    if plot is not None:
+        plot.mkdir(parents=True, exist_ok=True)
+        res.plot(path=plot / "transit_acceleration.png")
+        from ..model.grip import GripLaw
+        from ..transit.plotting import plot_grip
+
+        plot_grip(GripLaw.from_params(p, v), path=plot / "grip_separations.png")
+        if res.absorbers:
+            res.plot(kind="cycles", path=plot / "transit_absorber_cycles.png")
+    if as_json:
+        dd = res.to_dict()  # NaN (a failed transit) as null
+        d = {"points": dd["points"], "gamma": dd["gamma"], "status": res.status, "message": res.message,
+             "wall_s": wall, "speed": v, "absorbers": absorbers, "counts": res.counts, "solver": res.solver}
+        if paper is not None:
+            d["paper"] = {"column": paper["column"],
+                          "points": {pt: {"mean": float(paper["mean"][k]), "max": float(paper["max"][k])}
+                                     for k, pt in enumerate(paper["points"])}}
+        typer.echo(json.dumps(d, indent=1))
+        raise typer.Exit(EXIT_OK if res.ok else EXIT_FAILED)
+    from rich.console import Console
+    from rich.table import Table
+
+    title = f"Transit v_T = {v:g}, absorbers: {absorbers}" + (f" (paper: Tables 7-8, {paper['column']})" if paper else "")
+    tab = Table(title=title)
+    cols = ["point", "Mean|a|", "Max|a|"] + (["Mean paper", "ratio", "Max paper", "ratio"] if paper else [])
+    for c in cols:
+        tab.add_column(c, justify="right")
+    for k, (pt, row) in enumerate(res.table().items()):
+        cells = [pt, f"{row['mean']:.3e}", f"{row['max']:.3e}"]
+        if paper:
+            pm, px = paper["mean"][k], paper["max"][k]
+            cells += [f"{pm:.3e}", f"{row['mean'] / pm:.2f}", f"{px:.3e}", f"{row['max'] / px:.2f}"]
+        tab.add_row(*cells)
+    con = Console(width=130)
+    con.print(tab)
+    typer.echo(f"Gamma (Eq. 9) = {res.gamma:.6g}; status: {res.message}; {res.counts['n_accepted']} steps, "
+               f"{res.counts['nfev']} evaluations; wall {wall:.2f} s")
+    if not res.ok:
+        raise typer.Exit(1)
+
+
+def cycle(
+    k: Annotated[float, typer.Option("--k", help="large-stroke stiffness k (> 0)")],
+    d: Annotated[float, typer.Option("--d", help="large-stroke damping coefficient d (>= 0)")],
+    x: Annotated[float, typer.Option("--x", help="stroke scale x of the exponential laws (> 0)")] = 0.01,
+    xi_k: Annotated[float, typer.Option("--xi-k", help="stiffness nonlinearity xi_k, (-1, 1)")] = 0.0,
+    xi_d: Annotated[float, typer.Option("--xi-d", help="damping nonlinearity xi_d, (-1, 1)")] = 0.0,
+    amplitude: Annotated[float, typer.Option("--amplitude", help="stroke amplitude A (> 0)")] = 0.02,
+    frequency: Annotated[Optional[float], typer.Option(
+        "--frequency", help="frequency of the prescribed sinusoid (default: sqrt(k)/(2 pi), unit mass)")] = None,
+    plot: Annotated[Optional[Path], typer.Option("--plot", help="figure file (PNG/SVG)")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+) -> None:
+    """Force-stroke loop of an absorber (Eqs. 6-7) under a prescribed sinusoid, as the paper's Figs. 3-4."""
+    import math as _m
+
+    # the force laws (model.absorber_law) take an Absorber: the ranges of k, d and the stroke are this
+    # command's, which builds one of unit mass from them
+    for name, val, ok, rng in (("--k", k, k > 0, "(0, inf)"), ("--d", d, d >= 0, "[0, inf)"),
+                               ("--x", x, x > 0, "(0, 100)"), ("--xi-k", xi_k, -1 < xi_k < 1, "(-1, 1)"),
+                               ("--xi-d", xi_d, -1 < xi_d < 1, "(-1, 1)"),
+                               ("--amplitude", amplitude, amplitude > 0, "(0, inf)")):
+        if not ok or not _m.isfinite(val):
+            fail(f"{name} {val}: allowed range is {rng}")
+    if frequency is not None and not frequency > 0:
+        fail(f"--frequency {frequency}: allowed range is (0, inf)")
+    from ..model.absorber_law import force_cycle
+
+    f = _m.sqrt(k) / (2 * _m.pi)  # unit mass: k = (2 pi f)^2, d = 4 pi zeta f
+    try:
+        ab = _params.Absorber(mass=1.0, f=f, zeta=d / (4 * _m.pi * f), xi_k=xi_k, xi_d=xi_d, x=x)
+    except Exception as exc:  # pydantic ValidationError: out-of-range derived f or zeta
+        fail(f"absorber out of range: {exc}")
+    res = force_cycle(ab, amplitude, frequency)
+    if plot is not None:
+        res.plot(path=plot)
+    dd = res.to_dict()
+    if as_json:
+        typer.echo(json.dumps(dd, indent=1))
+        return
+    typer.echo(f"k = {k:g}, d = {d:g}, xi_k = {xi_k:g}, xi_d = {xi_d:g}, x = {x:g}, A = {amplitude:g}, "
+               f"f = {res.frequency:.4g}")
+    typer.echo(f"secant stiffness at A: {dd['secant_stiffness']:.5g} (small-stroke k(1 - xi_k) = {k * (1 - xi_k):.5g}, "
+               f"large-stroke k = {k:.5g}); energy dissipated per cycle {dd['dissipated_per_cycle']:.5g}")
