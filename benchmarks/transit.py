@@ -51,7 +51,7 @@ def _fresh_process(cache: str) -> float:
 
 def numpy_rhs(equations):
     """A plain NumPy y' = g(t, y) of the transit equations (no numba): the baseline's right-hand side."""
-    gen = equations._gen
+    gen = equations.kernels
     sysm = equations.system
     be, ve = gen.battery_eval.py_func, gen.vehicle_eval.py_func
     A = sysm.A_battery
@@ -173,7 +173,7 @@ def run(skip_baseline: bool = False) -> dict:
         # same answer? accelerations of the 15 points at the samples
         from rollerbattery.model.system import POINTS
 
-        names = eq._gen.BATTERY_POINTS
+        names = eq.point_names
         idx = [names.index(pt) for pt in POINTS]
         amax = np.zeros(len(POINTS))
         for tt, y in zip(sol.t, sol.y.T):

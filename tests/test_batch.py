@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from rollerbattery.transit.batch import DESIGN_FIELDS, STATUS_INVALID, TransitBatch
+from rollerbattery.transit.batch import DESIGN_FIELDS, TransitBatch
 from rollerbattery.transit.simulate import Solver, simulate_transit
+from rollerbattery.transit.status import TransitStatus
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,7 @@ def test_rows_and_names(batch):
 
 def test_batch_equals_single_runs(batch, designs, params):
     r = batch.evaluate(designs)
-    assert (r.status == 0).all() and r.messages[0] == "success"
+    assert (r.status == TransitStatus.SUCCESS).all() and r.messages[0] == "success"
     for i in (0, 4):
         ab = batch.absorbers_from_row(designs[i])
         s = simulate_transit(params.with_absorbers(ab))
@@ -52,9 +53,9 @@ def test_bad_members_are_reported_not_raised(batch, designs):
     X[1, 0] = -0.1          # f_A1 < 0
     X[2, 2] = 1.5           # xi_k_A1 > 1
     r = batch.evaluate(X)
-    assert r.status[1] == STATUS_INVALID and "f_A1" in r.messages[1]
-    assert r.status[2] == STATUS_INVALID and "xi_k_A1" in r.messages[2]
-    assert np.isnan(r.gamma[1]) and r.status[0] == 0 and np.isfinite(r.gamma[0])
+    assert r.status[1] == TransitStatus.INVALID_PARAMETERS and "f_A1" in r.messages[1]
+    assert r.status[2] == TransitStatus.INVALID_PARAMETERS and "xi_k_A1" in r.messages[2]
+    assert np.isnan(r.gamma[1]) and r.status[0] == TransitStatus.SUCCESS and np.isfinite(r.gamma[0])
     vals, reasons = batch(X)  # the DE objective: inf with a reason
     assert np.isinf(vals[1]) and reasons[1].startswith("invalid") and reasons[0] is None
 
@@ -63,7 +64,7 @@ def test_diverging_member_gets_a_status(params):
     b = TransitBatch(params.with_absorbers("paper-nonlinear"), solver=Solver(divergence=1e-3))
     row = b.design_row(params.with_absorbers("paper-nonlinear").absorbers)
     r = b.evaluate(row[None])
-    assert r.status[0] == 3 and "diverged" in r.messages[0] and np.isnan(r.gamma[0])
+    assert r.status[0] == TransitStatus.DIVERGED and "diverged" in r.messages[0] and np.isnan(r.gamma[0])
 
 
 def test_wrong_row_length_is_refused(batch):

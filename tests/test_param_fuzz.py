@@ -30,6 +30,7 @@ import tomli_w
 from typer.testing import CliRunner
 
 from rollerbattery.cli import app
+from rollerbattery.transit import prepare as preparation
 from rollerbattery.transit import simulate
 
 SEED = 20240611
@@ -48,7 +49,7 @@ TRACEBACK = "Traceback"
 @pytest.fixture(autouse=True)
 def _bounded_transits(monkeypatch):
     monkeypatch.setattr(simulate, "Solver", functools.partial(simulate.Solver, max_steps=MAX_STEPS))
-    monkeypatch.setattr(simulate, "MAX_SAMPLE_VALUES", MAX_SAMPLE_VALUES)
+    monkeypatch.setattr(preparation, "MAX_SAMPLE_VALUES", MAX_SAMPLE_VALUES)
 
 
 @pytest.fixture(scope="module")

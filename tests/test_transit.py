@@ -12,6 +12,7 @@ from rollerbattery.model.transit_equations import TransitEquations
 from rollerbattery.parameters import Parameters
 from rollerbattery.transit.result import GAMMA_POINTS
 from rollerbattery.transit.simulate import Solver, simulate_transit
+from rollerbattery.transit.status import TransitStatus
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +96,7 @@ def test_against_solve_ivp_on_the_same_rhs(params, nonlinear):
     sol = solve_ivp(eq.rhs(), (0.0, t[-1]), np.zeros(2 * n), method="RK45", rtol=1e-8, atol=1e-11,
                     max_step=0.005, t_eval=t)
     assert sol.success
-    names = eq._gen.BATTERY_POINTS
+    names = eq.point_names
     idx = [names.index(pt) for pt in POINTS]
     amax = np.zeros(len(POINTS))
     for tt, y in zip(sol.t, sol.y.T):
@@ -126,11 +127,12 @@ def test_energy_balance_without_damping(params):
     n = eq.system.n
     q = res.q
     # velocities are not stored: re-run the integrator for the states
-    from rollerbattery.transit.simulate import prepare, run
+    from rollerbattery.transit.prepare import prepare
+    from rollerbattery.transit.simulate import run
 
     prep = prepare(p, solver=Solver(rtol=1e-6, atol=1e-10, sample_rate=200.0))
     st, _, _, y, _ = run(prep)
-    assert st == 0 and np.allclose(y[:, :n], q)
+    assert st == TransitStatus.SUCCESS and np.allclose(y[:, :n], q)
     E = np.empty(len(res.time))
     Lt = np.empty(len(res.time))
     for j, (tt, yy) in enumerate(zip(res.time, y)):
@@ -150,9 +152,9 @@ def test_energy_balance_without_damping(params):
 
 def test_failures_are_statuses_not_exceptions(params):
     r = simulate_transit(params, solver=Solver(max_steps=10), absorbers="none")
-    assert r.status == 1 and not r.ok and "too many steps" in r.message and np.isnan(r.gamma)
+    assert r.status == TransitStatus.TOO_MANY_STEPS and not r.ok and "too many steps" in r.message and np.isnan(r.gamma)
     r = simulate_transit(params, solver=Solver(divergence=1e-6), absorbers="none")
-    assert r.status == 3 and "diverged" in r.message
+    assert r.status == TransitStatus.DIVERGED and "diverged" in r.message
 
 
 def test_solver_refuses_bad_settings():

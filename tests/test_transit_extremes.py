@@ -11,10 +11,13 @@ from typer.testing import CliRunner
 from rollerbattery.model.system import POINTS, System
 from rollerbattery.model.transit_equations import TransitEquations
 from rollerbattery.parameters import ParameterError, Parameters
+from rollerbattery.transit import prepare as preparation
 from rollerbattery.transit import simulate
 from rollerbattery.transit.batch import TransitBatch
 from rollerbattery.transit.operators import COND_MAX, OperatorError, element_operators
-from rollerbattery.transit.simulate import STATUS_NO_OPERATORS, Solver, prepare, simulate_transit
+from rollerbattery.transit.prepare import prepare
+from rollerbattery.transit.simulate import Solver, simulate_transit
+from rollerbattery.transit.status import TransitStatus
 
 BS3 = Solver(method="bs3", rtol=1e-5, atol=1e-9)
 """The explicit check of the exponential integrator (as in test_transit.py): its peaks are within 5e-4 of
@@ -90,7 +93,7 @@ def _critical_suspension_damping(lo=0.1, hi=0.15):
         out = []
         for k, tk in items:
             J = np.zeros((n, 2 * n))
-            eq._gen.transit_jacobian(tk, k, 1e-7, eq.data, eq.work(), J)
+            eq.kernels.transit_jacobian(tk, k, 1e-7, eq.data, eq.work(), J)
             out.append((k, tk, _state_matrix(J)))
         return out
 
@@ -130,7 +133,7 @@ def _fake_equations(J):
         out[:] = J
 
     return SimpleNamespace(system=SimpleNamespace(n=n), node_times=np.array([0.0, 1.0, 2.0]),
-                           _gen=SimpleNamespace(transit_jacobian=jacobian), data=(), work=lambda: (),
+                           kernels=SimpleNamespace(transit_jacobian=jacobian), data=(), work=lambda: (),
                            grip_influence=lambda: np.zeros((n, 8)))
 
 
@@ -160,9 +163,9 @@ def _no_operators(*args, **kwargs):
 
 
 def test_missing_operators_are_a_status(params, monkeypatch):
-    monkeypatch.setattr(simulate, "_cached_operators", _no_operators)
+    monkeypatch.setattr(preparation, "cached_operators", _no_operators)
     r = simulate_transit(params, absorbers="none")
-    assert r.status == STATUS_NO_OPERATORS and not r.ok and "bs3" in r.message
+    assert r.status == TransitStatus.NO_OPERATORS and not r.ok and "bs3" in r.message
     assert np.isnan(r.gamma) and np.isnan(r.mean).all() and np.isnan(r.max).all()
     assert r.counts["nfev"] == 0 and r.solver["method"] == "etd4"
 
@@ -173,17 +176,17 @@ def test_light_cabin_is_at_rest(params, field, value):
     p = params.replace(cabin={field: value}).with_absorbers(None)
     TransitEquations(System(p, vehicle=True)).grip_influence()
     r = simulate_transit(p, solver=Solver(max_steps=20))  # the operators are built, the rest is not the point
-    assert r.status in (0, 1)
+    assert r.status in (TransitStatus.SUCCESS, TransitStatus.TOO_MANY_STEPS)
 
 
 def test_failed_transit_has_no_statistics(params):
     """Mean, Max and Gamma are statistics of the whole window: NaN when it was not all integrated."""
     r = simulate_transit(params, solver=Solver(max_steps=10), absorbers="none")
-    assert r.status == 1
+    assert r.status == TransitStatus.TOO_MANY_STEPS
     assert np.isnan(r.mean).all() and np.isnan(r.max).all() and np.isnan(r.gamma)
     assert np.isfinite(r.acceleration[0]).all() and np.isnan(r.acceleration[-1]).all()  # the histories stay
     d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
-    assert d["gamma"] is None and d["status"] == 1
+    assert d["gamma"] is None and d["status"] == TransitStatus.TOO_MANY_STEPS
     assert all(v["mean"] is None and v["max"] is None for v in d["points"].values())
 
 
@@ -195,7 +198,7 @@ def test_failed_transit_on_the_cli(monkeypatch):
     r = runner.invoke(app, ["transit", "--json"])
     assert r.exit_code == 1, r.output
     d = json.loads(r.stdout)  # valid JSON: no NaN tokens
-    assert "NaN" not in r.stdout and d["gamma"] is None and d["status"] == 1
+    assert "NaN" not in r.stdout and d["gamma"] is None and d["status"] == TransitStatus.TOO_MANY_STEPS
     assert all(v["mean"] is None and v["max"] is None for v in d["points"].values())
     r = runner.invoke(app, ["transit"])
     assert r.exit_code == 1
@@ -207,7 +210,7 @@ def test_failed_batch_members_have_no_statistics(params):
     p = params.with_absorbers("paper-nonlinear")
     batch = TransitBatch(p, solver=Solver(max_steps=10))
     r = batch.evaluate([p.absorbers], threads=1)
-    assert r.status[0] == 1 and np.isnan(r.gamma[0])
+    assert r.status[0] == TransitStatus.TOO_MANY_STEPS and np.isnan(r.gamma[0])
     assert np.isnan(r.mean[0]).all() and np.isnan(r.max[0]).all()
     d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
     assert d["gamma"] == [None] and all(x is None for x in d["mean"][0] + d["max"][0])

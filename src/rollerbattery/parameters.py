@@ -5,8 +5,8 @@ hoisting-beam span L_b, masses in units of rho*A_b*L_b, time in units of 1/omega
 omega_c = sqrt(E_b I_b / (rho A_b L_b^4)), frequencies ``f`` in cycles per unit time.
 The :mod:`rollerbattery.units` module converts to and from SI.
 
-The defaults are those of ``MODEL_NOTES.md`` section 3; ``docs/model.md`` says where each
-value comes from. Parameter sets are read from and written to TOML; every refused value
+The defaults are the paper's values where it gives them and the reconstruction's elsewhere;
+``docs/model.md`` says where each value comes from. Parameter sets are read from and written to TOML; every refused value
 raises :class:`ParameterError` naming the field, the value and the allowed range.
 """
 
@@ -200,7 +200,7 @@ class Damping(_Section):
     """Structural damping: d_m = 2 c_g M_mm per DOF group (M_mm: diagonal of the linear mass matrix).
 
     The coefficients c_g are fitted to the damping column of the paper's Table 1
-    (MODEL_NOTES section 2.8); the paper states the ratios theta_A 4.5 %, theta_B 3.8 %,
+    (docs/model.md item 11); the paper states the ratios theta_A 4.5 %, theta_B 3.8 %,
     theta_C 3.8 %, beam 2.2 %, cable 1.5 % but not the rule that maps them to d_m.
     """
 
@@ -247,7 +247,7 @@ def _default_absorbers() -> dict[str, Absorber]:
 
 
 class Parameters(_Section):
-    """The complete nondimensional parameter set. Defaults: MODEL_NOTES section 3.
+    """The complete nondimensional parameter set. Defaults: the paper's (docs/model.md).
 
     ``absorbers`` holds the absorbers that are installed; an empty table means the uncontrolled
     battery. The default set is the paper's Table 2 masses with the Table 3 nonsymmetric tuning;

@@ -1,8 +1,8 @@
 """The frequency band of the FRCs and of the linear design objective (paper Eq. 8).
 
 Lambda (Eq. 8) integrates the acceleration FRCs from f0 to f1; the paper does not print f0 and f1.
-:data:`DEFAULT_BAND` = (0.02, 0.40) cycles per unit time is MODEL_NOTES section 5 item 21 ("covers
-modes 1-9 and the VA tunings"): the paper's modes span 0.059-0.315 without absorbers (Table 1) and
+:data:`DEFAULT_BAND` = (0.02, 0.40) cycles per unit time covers
+modes 1-9 and the absorber tunings (docs/model.md, "The band"): the paper's modes span 0.059-0.315 without absorbers (Table 1) and
 0.056-0.327 with them (Tables 4-5), its tunings 0.057-0.321 (Table 3). The grid is uniform,
 :data:`DEFAULT_N_FREQS` = 1001 points (for the paper's Table 3 designs and the uncontrolled battery,
 Lambda on it differs from that on 8001 points by at most 1.4e-6 relative; ``tests/test_frc.py`` checks
@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 DEFAULT_BAND: tuple[float, float] = (0.02, 0.40)
-"""Frequency band (f0, f1) of the FRCs and of Lambda (paper Eq. 8), cycles per unit time (MODEL_NOTES
-section 5 item 21; the paper does not print f0, f1)."""
+"""Frequency band (f0, f1) of the FRCs and of Lambda (paper Eq. 8), cycles per unit time (docs/model.md,
+"The band"; the paper does not print f0, f1)."""
 
 DEFAULT_N_FREQS = 1001
 """Number of points of the default frequency grid on :data:`DEFAULT_BAND`."""

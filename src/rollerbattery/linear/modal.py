@@ -18,7 +18,7 @@ the damped system are listed in ``real_roots``.
 
 Mode shapes are real, normalized so that the largest-magnitude generalized coordinate equals +1; the
 modal mass is phi^T M phi and the modal stiffness phi^T K phi (= (2 pi f)^2 times the modal mass). The
-paper's normalization of its modal masses is not known (MODEL_NOTES section 4.1), so those two columns
+paper's normalization of its modal masses is not known (docs/model.md item 14), so those two columns
 are not comparable with the paper.
 """
 

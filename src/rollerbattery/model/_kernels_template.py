@@ -3,16 +3,17 @@
 Not imported directly: :mod:`rollerbattery.model.derive` appends this text to the generated
 element module, where ``battery_eval``, ``vehicle_eval``, ``battery_points``, ``battery_energy``
 and ``vehicle_energy`` are defined, so that numba can cache the compiled kernels on disk.
-All kernels take ``data`` = (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof,
-i_u, i_w, speed, grip_coefficients, arrival, K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c,
-Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc), built by :class:`rollerbattery.model.transit_equations.TransitEquations`.
+All kernels take ``data``, a :class:`rollerbattery.model.contracts.TransitData` built by
+:class:`rollerbattery.model.transit_equations.TransitEquations`; the accelerations also take ``work``,
+a :class:`~rollerbattery.model.contracts.TransitWork` from :func:`make_work`.
 """
 # ruff: noqa: F821  (element functions are globals of the generated module)
 import numba
 import numpy as np
 
+from rollerbattery.model.contracts import TransitWork
 from rollerbattery.model.grip import separation
-from rollerbattery.model.system import _gather
+from rollerbattery.model.system import gather
 
 
 @numba.njit(cache=True)
@@ -42,27 +43,31 @@ def _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, 
 
 @numba.njit(cache=True)
 def make_work(n, nu, nb):
-    """Scratch arrays of :func:`transit_accel` (allocated once per integration)."""
-    return (np.empty(8), np.empty(8), np.empty(8), np.empty(nu), np.empty(nu), np.empty((nu, nu)), np.empty(nu),
-            np.empty(n), np.empty((nb, nb)), np.empty(nb), np.empty(4), np.empty(4), np.empty(2), np.empty(2),
-            np.empty((4, 4)), np.empty(4), np.zeros(2))
+    """Scratch arrays of :func:`transit_accel` (allocated once per integration), a ``TransitWork``."""
+    return TransitWork(np.empty(8), np.empty(8), np.empty(8), np.empty(nu), np.empty(nu), np.empty((nu, nu)),
+                       np.empty(nu), np.empty(n), np.empty((nb, nb)), np.empty(nb), np.empty(4), np.empty(4),
+                       np.empty(2), np.empty(2), np.empty((4, 4)), np.empty(4), np.zeros(2))
 
 
 @numba.njit(cache=True)
 def transit_accel(t, seg, q, qd, qdd, data, work):
     """q'' at time t on cable element seg (grip separations from Eqs. 1-2)."""
-    gc, arrival = data[10], data[11]
-    h, hd, hdd = work[0], work[1], work[2]
-    separation(t, gc, arrival, h, hd, hdd)
+    separation(t, data.grip_coefficients, data.arrival, work.h, work.hd, work.hdd)
     accel_given_h(t, seg, q, qd, qdd, data, work)
 
 
 @numba.njit(cache=True)
 def accel_given_h(t, seg, q, qd, qdd, data, work):
-    """q'' with the grip separations already in work[0:3] (h, h', h'')."""
-    (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
-     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
-    h, hd, hdd, u, ud, Mu, fu, F, Mb, x, uv, uvd, w, wd, Mv, fv, z2 = work
+    """q'' with the grip separations already in ``work.h``, ``work.hd``, ``work.hdd``.
+
+    ``data`` and ``work`` are unpacked once, into variables named and ordered as the contracts' fields
+    (tests/test_transit_contracts.py checks them): read field by field, each array would cost a
+    reference count taken and released per call, which numba does not elide in this function (4 % of
+    a transit).
+    """
+    (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof, i_u, i_w, speed, grip_coefficients, arrival,
+     K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
+    h, hd, hdd, u, ud, Mu, fu, F, Mb, x, uv, uvd, w, wd, Mv, fv, wdd = work
     n = q.shape[0]
     nu = A_idx.shape[0]
     for k in range(nu):
@@ -73,7 +78,7 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
             sd += A_coef[k, m] * qd[A_idx[k, m]]
         u[k] = s
         ud[k] = sd
-    battery_eval(u, ud, h, hd, hdd, pb, Mu, fu)
+    battery_eval(u, ud, h, hd, hdd, p_battery, Mu, fu)
     for i in range(n):
         s = 0.0
         for k in range(K_ptr[i], K_ptr[i + 1]):
@@ -83,14 +88,14 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
         for m in range(A_cnt[a]):
             F[A_idx[a, m]] -= A_coef[a, m] * fu[a]
     # vehicle on cable element seg
-    ia, ib = _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd)
-    vehicle_eval(uv, uvd, w, wd, z2, pv, Mv, fv)
+    ia, ib = _vehicle_inputs(t, seg, q, qd, node_x, node_dof, i_u, i_w, speed, uv, uvd, w, wd)
+    vehicle_eval(uv, uvd, w, wd, wdd, p_vehicle, Mv, fv)
     if ia >= 0:
         F[ia] -= fv[0]
     if ib >= 0:
         F[ib] -= fv[1]
-    F[iu] -= fv[2]
-    F[iw] -= fv[3]
+    F[i_u] -= fv[2]
+    F[i_w] -= fv[3]
     # battery block: M_b = (A^T M_u A)[b, b] + M_lin[b, b] (lower triangle), Cholesky
     nb = bset.shape[0]
     for i in range(nb):
@@ -126,32 +131,38 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
 
 @numba.njit(cache=True)
 def transit_points(t, q, qd, qdd, out, data):
-    pb, A_idx, A_coef, A_cnt = data[0], data[1], data[2], data[3]
-    gc, arrival = data[10], data[11]
+    """Positions, velocities, accelerations of the battery's named points at time t, out (n_points, 3, 2).
+
+    ``data`` is unpacked once, as in :func:`accel_given_h` (this kernel runs at every sample).
+    """
+    (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof, i_u, i_w, speed, grip_coefficients, arrival,
+     K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
     h = np.empty(8)
     hd = np.empty(8)
     hdd = np.empty(8)
-    separation(t, gc, arrival, h, hd, hdd)
-    u = _gather(A_idx, A_coef, A_cnt, q)
-    ud = _gather(A_idx, A_coef, A_cnt, qd)
-    udd = _gather(A_idx, A_coef, A_cnt, qdd)
-    battery_points(u, ud, h, hd, hdd, pb, udd, out)
+    separation(t, grip_coefficients, arrival, h, hd, hdd)
+    u = gather(A_idx, A_coef, A_cnt, q)
+    ud = gather(A_idx, A_coef, A_cnt, qd)
+    udd = gather(A_idx, A_coef, A_cnt, qdd)
+    battery_points(u, ud, h, hd, hdd, p_battery, udd, out)
 
 
 @numba.njit(cache=True)
 def transit_energy(t, seg, q, qd, out, data):
-    (pb, A_idx, A_coef, A_cnt, pv, node_x, node_dof, iu, iw, speed, gc, arrival, K_ptr, K_idx, K_val, D,
-     bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data
+    """out = [E, L_t, P_nc] of the whole system at time t (see ``TransitEquations.energy``)."""
+    A_idx, A_coef, A_cnt = data.A_idx, data.A_coef, data.A_cnt
+    K_ptr, K_idx, K_val = data.K_ptr, data.K_idx, data.K_val
+    bset, cset, Mlin_bb, Mlin_cc = data.bset, data.cset, data.Mlin_bb, data.Mlin_cc
     h = np.empty(8)
     hd = np.empty(8)
     hdd = np.empty(8)
-    separation(t, gc, arrival, h, hd, hdd)
-    u = _gather(A_idx, A_coef, A_cnt, q)
-    ud = _gather(A_idx, A_coef, A_cnt, qd)
-    Eb, Ltb, Pb, Tb, Vb = battery_energy(u, ud, h, hd, hdd, pb)
+    separation(t, data.grip_coefficients, data.arrival, h, hd, hdd)
+    u = gather(A_idx, A_coef, A_cnt, q)
+    ud = gather(A_idx, A_coef, A_cnt, qd)
+    Eb, Ltb, Pb, Tb, Vb = battery_energy(u, ud, h, hd, hdd, data.p_battery)
     uv, uvd, w, wd = np.empty(4), np.empty(4), np.empty(2), np.empty(2)
-    _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd)
-    Ev, Ltv, Pv, Tv, Vv = vehicle_energy(uv, uvd, w, wd, np.zeros(2), pv)
+    _vehicle_inputs(t, seg, q, qd, data.node_x, data.node_dof, data.i_u, data.i_w, data.speed, uv, uvd, w, wd)
+    Ev, Ltv, Pv, Tv, Vv = vehicle_energy(uv, uvd, w, wd, np.zeros(2), data.p_vehicle)
     # linear continua: 1/2 q' M_lin q' is in neither element; M_lin = blocks used above
     n = q.shape[0]
     Elin = 0.0

@@ -29,6 +29,7 @@ from types import ModuleType
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from . import contracts as _contracts
 from . import elements as _elements
 
 GENERATOR_VERSION = "3"
@@ -236,6 +237,7 @@ def _generate_element(el: _elements.Element) -> str:
 def _source_hash() -> str:
     h = hashlib.sha256()
     h.update(inspect.getsource(_elements).encode())
+    h.update(inspect.getsource(_contracts).encode())  # the kernels' argument types
     h.update(inspect.getsource(sys.modules[__name__]).encode())
     h.update(_kernels_template().encode())
     h.update(sp.__version__.encode())

@@ -1,7 +1,7 @@
 """Grip-imposed roller-cable separation h_i(t) (paper Eqs. 1-2).
 
 The printed "tan theta_0" of Eq. 1 is a *time rate* (dh/dt at grip entry). With theta_0 the
-geometric entry angle of the grip wedge it is s0 = v_T tan(theta_0) (MODEL_NOTES section 2.6).
+geometric entry angle of the grip wedge it is s0 = v_T tan(theta_0) (docs/model.md item 16).
 With tau measured from the grip's arrival under a roller:
 
 * g_u(tau), 0 <= tau < tau1: Hermite cubic from (hc_min, slope s0) to (hc_max, slope 0);

@@ -111,6 +111,12 @@ class System:
     ----------
     dofs : tuple of str
         Names of the generalized coordinates, in the order of the paper's Eq. 5.
+    A_battery : ndarray, shape (nu, n)
+        Gather u = A q of the battery element's nu local coordinates (``BATTERY_COORDS``).
+    A_idx, A_coef : ndarray, shape (nu, width)
+        ``A_battery`` by sparse rows: global DOF (int64) and coefficient of each nonzero of a row.
+    A_cnt : ndarray of int64, shape (nu,)
+        Number of nonzeros of each row.
     """
 
     def __init__(self, params: Parameters, *, vehicle: bool = False) -> None:
@@ -152,7 +158,7 @@ class System:
             else:  # pragma: no cover - elements and system out of step
                 raise KeyError(c)
         self.A_battery = A
-        self._A_idx, self._A_coef, self._A_cnt = _sparse_rows(A)
+        self.A_idx, self.A_coef, self.A_cnt = _sparse_rows(A)
         self.p_battery = battery_parameter_vector(params)
         self.p_vehicle = vehicle_parameter_vector(params)
 
@@ -227,7 +233,7 @@ class System:
         D = self.D if damping else np.zeros(self.n)
         p = self.p_battery if damping else _undamped(self.p_battery)
         _assemble(q, qd, z if h is None else h, z if hd is None else hd, z if hdd is None else hdd, p,
-                  self._A_idx, self._A_coef, self._A_cnt, self.M_lin, self.K_lin, D, M, F)
+                  self.A_idx, self.A_coef, self.A_cnt, self.M_lin, self.K_lin, D, M, F)
         return M, F
 
     def rhs(self, damping: bool = True):
@@ -241,7 +247,7 @@ class System:
         n = self.n
         D = self.D if damping else np.zeros(n)
         p = self.p_battery if damping else _undamped(self.p_battery)
-        args = (p, self._A_idx, self._A_coef, self._A_cnt, self.M_lin, self.K_lin, D)
+        args = (p, self.A_idx, self.A_coef, self.A_cnt, self.M_lin, self.K_lin, D)
 
         def g(t: float, y: np.ndarray) -> np.ndarray:
             return _free_rhs(y, n, *args)
@@ -289,7 +295,7 @@ def vehicle_parameter_vector(params: Parameters) -> np.ndarray:
     """Flat runtime parameter vector of the vehicle element, in the order of ``VEHICLE_PARAMS``.
 
     d_b = 2 zeta_b sqrt(k_b m_cab) and d_theta = 2 zeta_theta m_cab L_cab^2 sqrt(g/L_cab) turn the
-    paper's suspension and pendulum damping ratios into coefficients (MODEL_NOTES section 2.7).
+    paper's suspension and pendulum damping ratios into coefficients (docs/model.md item 12).
 
     Parameters
     ----------
@@ -343,7 +349,24 @@ def _sparse_rows(A: np.ndarray):
 
 # -- compiled kernels --------------------------------------------------------------------------
 @numba.njit(cache=True)
-def _gather(idx, coef, cnt, q):
+def gather(idx, coef, cnt, q):
+    """u = A q for a matrix A stored by sparse rows (as ``System.A_idx``, ``A_coef``, ``A_cnt``).
+
+    Parameters
+    ----------
+    idx : ndarray of int64, shape (rows, width)
+        Column of each nonzero of a row.
+    coef : ndarray, shape (rows, width)
+        Value of each nonzero.
+    cnt : ndarray of int64, shape (rows,)
+        Number of nonzeros of each row.
+    q : ndarray, shape (n,)
+        The vector multiplied.
+
+    Returns
+    -------
+    ndarray, shape (rows,)
+    """
     u = np.zeros(idx.shape[0])
     for k in range(idx.shape[0]):
         s = 0.0
@@ -359,8 +382,8 @@ def _make_kernels(battery_eval):
     @numba.njit
     def assemble(q, qd, h, hd, hdd, p, idx, coef, cnt, M_lin, K_lin, D, M, F):
         nu = idx.shape[0]
-        u = _gather(idx, coef, cnt, q)
-        ud = _gather(idx, coef, cnt, qd)
+        u = gather(idx, coef, cnt, q)
+        ud = gather(idx, coef, cnt, qd)
         Mu = np.empty((nu, nu))
         fu = np.empty(nu)
         battery_eval(u, ud, h, hd, hdd, p, Mu, fu)

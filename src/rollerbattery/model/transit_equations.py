@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .contracts import TransitData, TransitWork
 from .derive import generated
 from .grip import GripLaw
 
@@ -45,8 +46,14 @@ class TransitEquations:
 
     Attributes
     ----------
-    data : tuple
-        The arrays the compiled kernels take (order in ``model/_kernels_template.py``).
+    system : rollerbattery.model.system.System
+        The model.
+    kernels : module
+        The generated module of compiled element functions and transit kernels
+        (:func:`rollerbattery.model.derive.generated`): ``transit_accel``, ``transit_jacobian``,
+        ``BATTERY_POINTS``, ...
+    data : TransitData
+        The arrays the compiled kernels take (:class:`rollerbattery.model.contracts.TransitData`).
     grip : GripLaw
         Eqs. 1-2 for this speed.
     breakpoints : ndarray
@@ -63,17 +70,16 @@ class TransitEquations:
             raise ValueError("TransitEquations needs System(params, vehicle=True)")
         self.system = system
         gen = generated()
-        self._gen = gen
+        self.kernels = gen
         p = system.params
         self.grip = GripLaw.from_params(p, speed)
         self.speed = self.grip.speed
         n = system.n
-        ix = system._ix
         nodes = system.nodes
         self.node_times = (nodes - nodes[0]) / self.speed
         node_dof = np.full(len(nodes), -1, dtype=np.int64)
         for i in range(1, len(nodes) - 1):
-            node_dof[i] = ix[f"X_{i + 1}"]
+            node_dof[i] = system.index(f"X_{i + 1}")
         self.node_dof = node_dof
 
         # block split of the mass matrix
@@ -87,7 +93,7 @@ class TransitEquations:
         gen.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), pv, Mv, np.zeros(4))
         Mlin_cc = system.M_lin[np.ix_(cset, cset)].copy()
         M_c = Mlin_cc.copy()
-        iu, iw = ix["u_cab"], ix["w_cab"]
+        iu, iw = system.index("u_cab"), system.index("w_cab")
         for a, ia in ((2, iu), (3, iw)):
             for b, ib in ((2, iu), (3, iw)):
                 M_c[np.searchsorted(cset, ia), np.searchsorted(cset, ib)] += Mv[a, b]
@@ -106,22 +112,24 @@ class TransitEquations:
         gen.battery_eval(uu, uu, np.zeros(8), np.zeros(8), np.zeros(8), system.p_battery, Mu, np.empty(Mu.shape[0]))
         Mu_full = np.abs(Mu) + np.abs(gen.battery_linear(system.p_battery)[0])
         loc = [a for a in range(Mu.shape[0]) if Mu_full[a].any()]
-        width = max(int(system._A_cnt.max()), 1)
+        width = max(int(system.A_cnt.max()), 1)
         bl_idx = np.zeros((len(loc), width), dtype=np.int64)
         bl_coef = np.zeros((len(loc), width))
         bl_cnt = np.zeros(len(loc), dtype=np.int64)
         for k, a in enumerate(loc):
-            for mm in range(system._A_cnt[a]):
-                jb = g2b[system._A_idx[a, mm]]
+            for mm in range(system.A_cnt[a]):
+                jb = g2b[system.A_idx[a, mm]]
                 if jb >= 0:
                     bl_idx[k, bl_cnt[k]] = jb
-                    bl_coef[k, bl_cnt[k]] = system._A_coef[a, mm]
+                    bl_coef[k, bl_cnt[k]] = system.A_coef[a, mm]
                     bl_cnt[k] += 1
-        self.data = (system.p_battery, system._A_idx, system._A_coef, system._A_cnt, pv, nodes.astype(float),
-                     node_dof, np.int64(iu), np.int64(iw), float(self.speed), self.grip.coefficients(),
-                     self.grip.arrival.copy(), self.K_ptr, self.K_idx, self.K_val, system.D.copy(), bset, cset,
-                     g2b, self.Minv_c, self.Mlin_bb, np.array(loc, dtype=np.int64), bl_idx, bl_coef, bl_cnt,
-                     Mlin_cc)
+        self.data = TransitData(
+            p_battery=system.p_battery, A_idx=system.A_idx, A_coef=system.A_coef, A_cnt=system.A_cnt, p_vehicle=pv,
+            node_x=nodes.astype(float), node_dof=node_dof, i_u=np.int64(iu), i_w=np.int64(iw),
+            speed=float(self.speed), grip_coefficients=self.grip.coefficients(), arrival=self.grip.arrival.copy(),
+            K_ptr=self.K_ptr, K_idx=self.K_idx, K_val=self.K_val, D=system.D.copy(), bset=bset, cset=cset, g2b=g2b,
+            Minv_c=self.Minv_c, Mlin_bb=self.Mlin_bb, bl_loc=np.array(loc, dtype=np.int64), bl_idx=bl_idx,
+            bl_coef=bl_coef, bl_cnt=bl_cnt, Mlin_cc=Mlin_cc)
         self.work_shape = (n, len(gen.BATTERY_COORDS), len(bset))
         g = self.grip
         bp = [0.0, g.duration]
@@ -148,22 +156,27 @@ class TransitEquations:
         """
         sysm = self.system
         rng = np.random.default_rng(seed)
-        u = rng.normal(scale=0.05, size=len(self._gen.BATTERY_COORDS))
+        u = rng.normal(scale=0.05, size=len(self.kernels.BATTERY_COORDS))
         Mu = np.empty((u.size, u.size))
-        self._gen.battery_eval(u, u, np.zeros(8), np.zeros(8), np.zeros(8), sysm.p_battery, Mu, np.empty(u.size))
+        self.kernels.battery_eval(u, u, np.zeros(8), np.zeros(8), np.zeros(8), sysm.p_battery, Mu, np.empty(u.size))
         M = sysm.A_battery.T @ Mu @ sysm.A_battery
         if np.abs(M[np.ix_(self.cset, self.bset)]).max(initial=0.0) > 0 or \
                 np.abs(M[np.ix_(self.cset, self.cset)]).max(initial=0.0) > 0:
             raise RuntimeError("battery element has inertia on cable/cabin DOFs: block solve invalid")
         Mv = np.empty((4, 4))
         v = rng.normal(scale=0.05, size=4)
-        self._gen.vehicle_eval(v, v, np.array([0.3, 0.7]), np.array([-0.2, 0.2]), np.zeros(2), sysm.p_vehicle, Mv,
-                               np.empty(4))
+        self.kernels.vehicle_eval(v, v, np.array([0.3, 0.7]), np.array([-0.2, 0.2]), np.zeros(2), sysm.p_vehicle,
+                                  Mv, np.empty(4))
         M0 = np.zeros((4, 4))
-        self._gen.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), sysm.p_vehicle, M0,
-                               np.empty(4))
+        self.kernels.vehicle_eval(np.zeros(4), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros(2), sysm.p_vehicle,
+                                  M0, np.empty(4))
         if not np.array_equal(Mv, M0) or np.abs(Mv[:2]).max() > 0:
             raise RuntimeError("vehicle mass matrix is not constant on the cabin DOFs: block solve invalid")
+
+    @property
+    def point_names(self) -> tuple[str, ...]:
+        """Names of the battery's points, in the order of :meth:`points` (``BATTERY_POINTS``)."""
+        return tuple(self.kernels.BATTERY_POINTS)
 
     def segment(self, t):
         """Index e of the cable element under the grip at time t (0-based, clipped to the span).
@@ -193,12 +206,12 @@ class TransitEquations:
             cable element under the grip (default: from t)
         """
         out = np.empty(self.system.n)
-        self._gen.transit_accel(t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
+        self.kernels.transit_accel(t, self.segment(t) if seg is None else seg, q, qd, out, self.data, self.work())
         return out
 
-    def work(self) -> tuple:
-        """Fresh scratch arrays for the compiled kernels."""
-        return self._gen.make_work(*self.work_shape)
+    def work(self) -> TransitWork:
+        """Fresh scratch arrays for the compiled kernels (:class:`~rollerbattery.model.contracts.TransitWork`)."""
+        return self.kernels.make_work(*self.work_shape)
 
     def grip_influence(self) -> np.ndarray:
         """G_h, shape (n, 8): q'' at rest per unit grip separation h_i (q'' = G_h h exactly at rest).
@@ -218,11 +231,11 @@ class TransitEquations:
         cols = np.empty((9, n))  # row 0: no grip load; row 1 + i: unit separation at roller i
         for k in range(9):
             work = self.work()
-            for a in work[:3]:
+            for a in (work.h, work.hd, work.hdd):
                 a[:] = 0.0
             if k:
-                work[0][k - 1] = 1.0
-            self._gen.accel_given_h(t, 0, q0, q0, cols[k], self.data, work)
+                work.h[k - 1] = 1.0
+            self.kernels.accel_given_h(t, 0, q0, q0, cols[k], self.data, work)
         if not np.isfinite(cols).all():
             raise ValueError("the accelerations at rest are not finite: the parameters are beyond what the model "
                              "can evaluate in floating point")
@@ -230,7 +243,7 @@ class TransitEquations:
             cab = self.system.params.cabin
             scale = 1.0 + cab.arm_length + cab.mass * cab.gravity / cab.suspension_stiffness
             J = np.zeros((n, 2 * n))
-            self._gen.transit_jacobian(t, 0, 1e-7, self.data, self.work(), J)
+            self.kernels.transit_jacobian(t, 0, 1e-7, self.data, self.work(), J)
             tol = 1e-14 + 1e-10 * scale * np.abs(J[:, :n]).sum(axis=1)
             if not np.all(np.abs(cols[0]) <= tol):
                 raise RuntimeError("the unloaded model is not at rest: reference state inconsistent")
@@ -240,7 +253,7 @@ class TransitEquations:
     def rhs(self):
         """y' = g(t, y) with y = [q, q'] (plain Python callable, for reference integrators)."""
         n = self.system.n
-        k = self._gen.transit_accel
+        k = self.kernels.transit_accel
         data = self.data
         work = self.work()
 
@@ -268,7 +281,7 @@ class TransitEquations:
             cable element under the grip (default: from t)
         """
         out = np.empty(3)
-        self._gen.transit_energy(t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
+        self.kernels.transit_energy(t, self.segment(t) if seg is None else seg, q, qd, out, self.data)
         return out
 
     def points(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -281,8 +294,8 @@ class TransitEquations:
         q, qd, qdd : ndarray, shape (n,)
             generalized coordinates, velocities and accelerations
         """
-        out = np.empty((len(self._gen.BATTERY_POINTS), 3, 2))
-        self._gen.transit_points(t, q, qd, qdd, out, self.data)
+        out = np.empty((len(self.point_names), 3, 2))
+        self.kernels.transit_points(t, q, qd, qdd, out, self.data)
         return out
 
 

@@ -5,19 +5,24 @@ import of the kernels of the generated model module, into a module file keyed by
 hash, so numba caches the compiled integrator on disk and a change of the model can never run
 a stale integrator.
 
-Contract of the integrators ``etd4`` and ``bs3`` (all times nondimensional):
+Contract of the integrators ``etd4`` and ``bs3`` (all times nondimensional; the named tuples are
+those of :mod:`rollerbattery.model.contracts`):
 
 * integrates y' = (q', q''(t, q, q')) from y0 at ``t_start`` to ``t_end``, never stepping across
-  a breakpoint: every step ends at or before the next one, each interval between breakpoints is
-  integrated with the cable element ``seg[k]`` of that interval, and the FSAL stage is
-  re-evaluated after each breakpoint (the inputs lose smoothness there);
-* error control: the local error estimate e of each step is accepted when
-  sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2)) <= 1, with a PI step-size
-  controller (beta = 0.04);
+  a breakpoint of ``intervals`` (an ``Intervals``): every step ends at or before the next one, each
+  interval between breakpoints is integrated with the cable element ``intervals.seg[k]`` of that
+  interval, and the FSAL stage is re-evaluated after each breakpoint (the inputs lose smoothness
+  there);
+* error control (``control``, a ``StepControl``): the local error estimate e of each step is
+  accepted when sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y_new,i|)))^2)) <= 1, with a PI
+  step-size controller (beta = 0.04);
+* the model: ``data`` (a ``TransitData``) and the scratch ``work`` (a ``TransitWork``) of
+  ``transit_accel``;
 * output: y at the sample times ``t_out`` (sorted, inside the window) by the method's dense output;
-* returns (status, t_reached, nfev, n_accepted, n_rejected); status 0 success, 1 too many steps,
-  2 step-size collapse (h < 1e-12 (1 + |t|)), 3 non-finite or diverged state
-  (any |y_i| > ``ymax``). On failure the outputs past ``t_reached`` are NaN.
+* returns (status, t_reached, nfev, n_accepted, n_rejected); status (the integer values of
+  :class:`rollerbattery.transit.status.TransitStatus`) 0 success, 1 too many steps, 2 step-size
+  collapse (h < 1e-12 (1 + |t|)), 3 non-finite or diverged state (any |y_i| > ``control.ymax``).
+  On failure the outputs past ``t_reached`` are NaN.
 """
 # ruff: noqa: F821  (transit_accel is imported from the generated model module above)
 import math
@@ -25,7 +30,9 @@ import math
 import numba
 import numpy as np
 
+from rollerbattery.model.contracts import TransitData
 from rollerbattery.model.grip import separation
+
 
 @numba.njit(cache=True)
 def _f(t, seg, y, k, n, data, work):
@@ -114,7 +121,7 @@ def sample_accelerations(t_out, y_out, seg_out, data, work, qdd_out):
 
 
 @numba.njit(cache=True)
-def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_steps, ymax, t_out, y_out, data, work):
+def bs3(y0, t_start, t_end, intervals, control, t_out, y_out, data, work):
     """Bogacki-Shampine 3(2) with FSAL and cubic Hermite dense output (contract in the module docstring).
 
     Its stability interval on the imaginary axis is |h lambda| <= sqrt(3) with |R| < 1 inside,
@@ -126,6 +133,8 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
     """
     m = y0.shape[0]
     n = m // 2
+    rtol, atol, h_max, max_steps, ymax = control.rtol, control.atol, control.h_max, control.max_steps, control.ymax
+    breakpoints, seg = intervals.breakpoints, intervals.seg
     y = y0.copy()
     k1 = np.empty(m)
     k2 = np.empty(m)
@@ -139,7 +148,7 @@ def bs3(y0, t_start, t_end, breakpoints, seg, rtol, atol, h_init, h_max, max_ste
     n_out = t_out.shape[0]
     j_out = _initial_samples(y, t_start, t_out, y_out)
     t = t_start
-    h = h_init
+    h = control.h_init
     err_old = 1e-4
     status = 0
     nb = breakpoints.shape[0]
@@ -244,6 +253,28 @@ def _phis(z):
     return e, p1, p2, p3, p4
 
 
+@numba.njit(cache=True)
+def _phi_tables(lam, h, ph, ph2):
+    """ph[j, k] = phi_j(lam_k h) and ph2[j, k] = phi_j(lam_k h / 2), j = 0..4 (phi_0 = exp)."""
+    for k in range(lam.shape[0]):
+        zh = lam[k] * (0.5 * h)
+        ph2[0, k], ph2[1, k], ph2[2, k], ph2[3, k], ph2[4, k] = _phis(zh)
+        ph[0, k], ph[1, k], ph[2, k], ph[3, k], ph[4, k] = _phis(2.0 * zh)
+
+
+@numba.njit(cache=True)
+def _to_modal(Wr, Wi, y, z):
+    """Modal coordinates z = W y."""
+    m = y.shape[0]
+    for k in range(z.shape[0]):
+        sr = 0.0
+        si = 0.0
+        for i in range(m):
+            sr += Wr[k, i] * y[i]
+            si += Wi[k, i] * y[i]
+        z[k] = complex(sr, si)
+
+
 @numba.njit(cache=True, fastmath={"contract", "reassoc"})
 def _to_phys(z, VrT, ViT, wgt, y):
     """y = sum_k wgt_k Re(V_k z_k) (conjugate pairs counted once with weight 2); V stored transposed."""
@@ -259,15 +290,18 @@ def _to_phys(z, VrT, ViT, wgt, y):
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"})
-def _remainder(t, sg, y, z, lam, Wr, Wi, J, out, n, data, work, acc, r, Gh):
-    """Modal remainder N = W[:, n:] (q'' - J y) of the ETD splitting y' = A y + N (A = V diag(lam) W).
+def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out):
+    """Modal remainder N = W[:, n:] (q'' - J y - G_h h(t)) of the splitting y' = A y + G_h h + N.
 
-    J (n x 2n) holds the acceleration rows of A; its velocity rows are [0, I], so the
-    remainder has no velocity part. The grip forcing at rest, G_h h(t), is integrated exactly by
-    the caller and removed here.
+    A = V diag(lam) W; J (n x 2n) holds its acceleration rows (its velocity rows are [0, I], so the
+    remainder has no velocity part). The grip forcing at rest, G_h h(t), is integrated exactly by
+    the caller and removed here. ``r`` receives the physical remainder, ``out`` the modal one; n is
+    the number of DOFs (y = [q, q'], 2n), passed rather than taken from y: under reassociation the
+    compiled summation order depends on what the compiler knows of the loop bounds, and this keeps
+    it (and the results, bit for bit) unchanged.
     """
     transit_accel(t, sg, y[:n], y[n:], acc, data, work)
-    hv = work[0]
+    hv = work.h
     m = y.shape[0]
     for i in range(n):
         s = acc[i]
@@ -276,8 +310,7 @@ def _remainder(t, sg, y, z, lam, Wr, Wi, J, out, n, data, work, acc, r, Gh):
         for j in range(8):
             s -= Gh[i, j] * hv[j]
         r[i] = s
-    p = lam.shape[0]
-    for k in range(p):
+    for k in range(out.shape[0]):
         sr = 0.0
         si = 0.0
         for i in range(n):
@@ -287,24 +320,178 @@ def _remainder(t, sg, y, z, lam, Wr, Wi, J, out, n, data, work, acc, r, Gh):
 
 
 @numba.njit(cache=True)
-def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, max_steps, ymax, t_out, y_out,
-         a_out, data, work, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all, wgt_all, Gh, WhR_all, WhI_all):
-    """Exponential Runge-Kutta (Cox-Matthews ETDRK4) on y' = A_e y + N(t, y) (contract in the module docstring).
+def _grip_cubic(t_a, t_b, gcoef, garr, hc, tmp):
+    """The grip separations on one breakpoint interval as one cubic per roller, expanded at tq1.
 
-    A_k = V diag(lam) W is a fixed linear operator per interval (``opi[k]`` indexes the operator
-    arrays for breakpoint interval k; typically a few per cable element). Any matrix gives a
-    consistent scheme; the closer to the Jacobian, the larger the steps). The linear part,
-    including the stiff beam and cable modes, is propagated exactly; only the remainder N is
-    approximated. Error estimate: the ETD2 solution built from the same stages, so the local
-    error of the embedded 2nd-order solution is controlled (exponent 1/3) and the 4th-order
-    solution is kept (local extrapolation). The grip forcing at rest G_h h(t) is a cubic
+    Fills hc[d] with the d-th time derivative of h at tq1 = t_a + (t_b - t_a)/4 (d = 0..3): h, h', h''
+    from Eqs. 1-2, h''' from h'' at tq1 and at tq2 = t_a + 3 (t_b - t_a)/4 (never at the ends, where
+    rounding may pick the neighbouring phase). ``tmp`` (3, 8) is scratch. Returns tq1.
+    """
+    tq1 = t_a + 0.25 * (t_b - t_a)
+    tq2 = t_a + 0.75 * (t_b - t_a)
+    separation(tq1, gcoef, garr, hc[0], hc[1], hc[2])
+    separation(tq2, gcoef, garr, tmp[0], tmp[1], tmp[2])
+    for i in range(8):
+        hc[3, i] = (tmp[2, i] - hc[2, i]) / (tq2 - tq1)
+    return tq1
+
+
+@numba.njit(cache=True)
+def _grip_taylor(dq, hc, hk):
+    """Taylor coefficients hk[d] = h^(d)(t), d = 0..3, of the interval's cubic at t = tq1 + dq."""
+    for i in range(8):
+        hk[0, i] = hc[0, i] + dq * (hc[1, i] + dq * (0.5 * hc[2, i] + dq * hc[3, i] / 6.0))
+        hk[1, i] = hc[1, i] + dq * (hc[2, i] + 0.5 * dq * hc[3, i])
+        hk[2, i] = hc[2, i] + dq * hc[3, i]
+        hk[3, i] = hc[3, i]
+
+
+@numba.njit(cache=True)
+def _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2):
+    """Exact modal response to the grip forcing over a step and a half step, from rest.
+
+    With the modal Taylor coefficients c_d = W_h h^(d)(t) (into ``ck``, shape (4, p)) the forcing
+    integrates to F(tau) = sum_d tau^(d+1) phi_(d+1)(lam tau) c_d: ``Fh`` = F(h), ``Fh2`` = F(h/2).
+    """
+    hh = 0.5 * h
+    for k in range(ck.shape[1]):
+        for d in range(4):
+            sr = 0.0
+            si = 0.0
+            for i in range(8):
+                sr += WhR[k, i] * hk[d, i]
+                si += WhI[k, i] * hk[d, i]
+            ck[d, k] = complex(sr, si)
+        Fh2[k] = hh * (ph2[1, k] * ck[0, k] + hh * (ph2[2, k] * ck[1, k] + hh * (ph2[3, k] * ck[2, k]
+                                                                                + hh * ph2[4, k] * ck[3, k])))
+        Fh[k] = h * (ph[1, k] * ck[0, k] + h * (ph[2, k] * ck[1, k] + h * (ph[3, k] * ck[2, k]
+                                                                          + h * ph[4, k] * ck[3, k])))
+
+
+@numba.njit(cache=True)
+def _half_step(z, Fh2, ph2, N, h, out):
+    """Stages a and b of ETDRK4 (Cox-Matthews): z(h/2) from z with the remainder N held constant."""
+    for k in range(z.shape[0]):
+        out[k] = ph2[0, k] * z[k] + Fh2[k] + 0.5 * h * ph2[1, k] * N[k]
+
+
+@numba.njit(cache=True)
+def _stage_c(za, Fh, Fh2, ph2, Nu, Nb, h, out):
+    """Stage c of ETDRK4: a half step from stage a with the remainder 2 N(b) - N(t)."""
+    for k in range(za.shape[0]):
+        out[k] = ph2[0, k] * za[k] + (Fh[k] - ph2[0, k] * Fh2[k]) + 0.5 * h * ph2[1, k] * (2.0 * Nb[k] - Nu[k])
+
+
+@numba.njit(cache=True)
+def _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz):
+    """The 4th-order solution z4 and its difference dz to the embedded ETD2 solution (modal)."""
+    for k in range(z.shape[0]):
+        P1, P2, P3 = ph[1, k], ph[2, k], ph[3, k]
+        f1 = P1 - 3.0 * P2 + 4.0 * P3
+        f2 = P2 - 2.0 * P3
+        f3 = -P2 + 4.0 * P3
+        z4[k] = ph[0, k] * z[k] + Fh[k] + h * (f1 * Nu[k] + 2.0 * f2 * (Na[k] + Nb[k]) + f3 * Nc[k])
+        z2 = ph[0, k] * z[k] + Fh[k] + h * (P1 * Nu[k] + P2 * (Nc[k] - Nu[k]))
+        dz[k] = z4[k] - z2
+
+
+@numba.njit(cache=True)
+def _dense_accel(sig, ru, ra, rb, rc, J, Gh, y, hv, a):
+    """q'' = J y + G_h h + r at a sample, r the step's quadratic interpolant of the physical remainder."""
+    m = y.shape[0]
+    for i in range(a.shape[0]):
+        rm = 0.5 * (ra[i] + rb[i])
+        s_ = ru[i] + sig * (-3.0 * ru[i] + 4.0 * rm - rc[i]) + sig * sig * (2.0 * ru[i] - 4.0 * rm + 2.0 * rc[i])
+        for j in range(m):
+            s_ += J[i, j] * y[j]
+        for j in range(8):
+            s_ += Gh[i, j] * hv[j]
+        a[i] = s_
+
+
+@numba.njit(cache=True)
+def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr, z, ck, Nu, Na, Nb,
+                  Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3):
+    """Write the samples t_out[j_out:] inside the accepted step [t, t + h]; returns the next sample index.
+
+    The modal state at t + tau is the exact solution of z' = lam z + forcing + N(s), N the step's
+    quadratic interpolant of the remainder through its stage values (t; t + h/2 as the mean of stages
+    a and b; t + h); exp(lam tau) is updated from one sample to the next by exp(lam d), recomputed when
+    the spacing d changes. The accelerations come from the same interpolant (:func:`_dense_accel`).
+    ``hv1``, ``hv2``, ``hv3`` (8,) are scratch for the grip separations.
+    """
+    n_out = t_out.shape[0]
+    p = lam.shape[0]
+    tau_prev = -1.0
+    d_prev = -1.0
+    while j_out < n_out and t_out[j_out] <= t + h:
+        tau = t_out[j_out] - t
+        if tau_prev < 0.0:
+            for k in range(p):
+                es[k] = np.exp(lam[k] * tau)
+        else:
+            d = tau - tau_prev
+            if d != d_prev:
+                for k in range(p):
+                    ed[k] = np.exp(lam[k] * d)
+                d_prev = d
+            for k in range(p):
+                es[k] = es[k] * ed[k]
+        tau_prev = tau
+        sig = tau / h
+        for k in range(p):
+            zk = lam[k] * tau
+            e = es[k]
+            if zk.real * zk.real + zk.imag * zk.imag < 0.25:
+                _, p1, p2, p3, p4 = _phis(zk)
+            else:
+                iz = ilam[k] * (1.0 / tau)
+                p1 = (e - 1.0) * iz
+                p2 = (p1 - 1.0) * iz
+                p3 = (p2 - 0.5) * iz
+                p4 = (p3 - 1.0 / 6.0) * iz
+            mid = 0.5 * (Na[k] + Nb[k])
+            c1 = -3.0 * Nu[k] + 4.0 * mid - Nc[k]
+            c2 = 2.0 * Nu[k] - 4.0 * mid + 2.0 * Nc[k]
+            frc = tau * (p1 * ck[0, k] + tau * (p2 * ck[1, k] + tau * (p3 * ck[2, k] + tau * p4 * ck[3, k])))
+            zs[k] = e * z[k] + frc + tau * (p1 * Nu[k] + sig * p2 * c1 + 2.0 * sig * sig * p3 * c2)
+        _to_phys(zs, VrT, ViT, wgt, yt)
+        for i in range(yt.shape[0]):
+            y_out[j_out, i] = yt[i]
+        separation(t_out[j_out], gcoef, garr, hv1, hv2, hv3)
+        _dense_accel(sig, ru, ra, rb, rc, J, Gh, yt, hv1, a_out[j_out])
+        j_out += 1
+    return j_out
+
+
+@numba.njit(cache=True)
+def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work, ops):
+    """Exponential Runge-Kutta (Cox-Matthews ETDRK4) on y' = A_k y + N(t, y) (contract in the module docstring).
+
+    A_k = V diag(lam) W is a fixed linear operator per interval (``intervals.opi[k]`` indexes the
+    operators ``ops``, a ``ModalArrays``, for breakpoint interval k; typically a few per cable element).
+    Any matrix gives a consistent scheme; the closer to the Jacobian, the larger the steps. The
+    linear part, including the stiff beam and cable modes, is propagated exactly; only the
+    remainder N is approximated. Error estimate: the ETD2 solution built from the same stages, so
+    the local error of the embedded 2nd-order solution is controlled (exponent 1/3) and the
+    4th-order solution is kept (local extrapolation). The grip forcing at rest G_h h(t) is a cubic
     polynomial in t on each interval between breakpoints; it is removed from the remainder and
-    integrated exactly (phi_1 .. phi_4), so it costs no accuracy. Dense output integrates the step's quadratic
-    interpolant of N exactly; the accelerations at the samples, ``a_out`` (n_out, n), are
-    J y + r with r the same interpolant of the physical remainder (no extra evaluation).
+    integrated exactly (phi_1 .. phi_4), so it costs no accuracy. Dense output integrates the
+    step's quadratic interpolant of N exactly; the accelerations at the samples, ``a_out``
+    (n_out, n), are J y + G_h h + r with r the same interpolant of the physical remainder (no
+    extra evaluation).
+
+    The arrays are read out of the named tuples once (per call, or per interval for the operator),
+    not at every use: each read of a named tuple's field is a reference count taken and released,
+    which numba cannot elide in a function of this size.
     """
     m = y0.shape[0]
     n = m // 2
+    rtol, atol, h_max, max_steps, ymax = control.rtol, control.atol, control.h_max, control.max_steps, control.ymax
+    breakpoints, seg, opi = intervals.breakpoints, intervals.seg, intervals.opi
+    lam_all, VrT_all, ViT_all, Wr_all, Wi_all = ops.lam, ops.VrT, ops.ViT, ops.Wr, ops.Wi
+    J_all, wgt_all, Gh, WhR_all, WhI_all = ops.J, ops.wgt, ops.Gh, ops.WhR, ops.WhI
+    gcoef, garr = data.grip_coefficients, data.arrival
     y = y0.copy()
     ynew = np.empty(m)
     yt = np.empty(m)
@@ -315,7 +502,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
     n_out = t_out.shape[0]
     j_out = _initial_samples(y, t_start, t_out, y_out)
     t = t_start
-    h = h_init
+    h = control.h_init
     err_old = 1e-4
     status = 0
     nb = breakpoints.shape[0]
@@ -326,35 +513,28 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
     zc = np.empty(p, dtype=np.complex128)
     z4 = np.empty(p, dtype=np.complex128)
     dz = np.empty(p, dtype=np.complex128)
+    zs = np.empty(p, dtype=np.complex128)
+    es = np.empty(p, dtype=np.complex128)
+    ed = np.empty(p, dtype=np.complex128)
+    Fh = np.empty(p, dtype=np.complex128)
+    Fh2 = np.empty(p, dtype=np.complex128)
+    # modal remainder at t and at the stages a, b, c; the physical remainder there
     Nu = np.empty(p, dtype=np.complex128)
     Na = np.empty(p, dtype=np.complex128)
     Nb = np.empty(p, dtype=np.complex128)
     Nc = np.empty(p, dtype=np.complex128)
-    E = np.empty(p, dtype=np.complex128)
-    E2 = np.empty(p, dtype=np.complex128)
-    P12 = np.empty(p, dtype=np.complex128)
-    P1 = np.empty(p, dtype=np.complex128)
-    P2 = np.empty(p, dtype=np.complex128)
-    P3 = np.empty(p, dtype=np.complex128)
-    zs = np.empty(p, dtype=np.complex128)
-    es = np.empty(p, dtype=np.complex128)
-    ed = np.empty(p, dtype=np.complex128)
     ru = np.empty(n)
-    hk = np.empty((4, 8))
-    Fh = np.empty(p, dtype=np.complex128)
-    Fh2 = np.empty(p, dtype=np.complex128)
-    P4 = np.empty(p, dtype=np.complex128)
-    P22 = np.empty(p, dtype=np.complex128)
-    P32 = np.empty(p, dtype=np.complex128)
-    P42 = np.empty(p, dtype=np.complex128)
-    ck = np.empty((4, p), dtype=np.complex128)
-    gcoef, garr = data[10], data[11]
-    hv1 = np.empty(8)
-    hv2 = np.empty(8)
-    hv3 = np.empty(8)
     ra = np.empty(n)
     rb = np.empty(n)
     rc = np.empty(n)
+    ph = np.empty((5, p), dtype=np.complex128)  # phi_0..4(lam h)
+    ph2 = np.empty((5, p), dtype=np.complex128)  # phi_0..4(lam h / 2)
+    ck = np.empty((4, p), dtype=np.complex128)
+    hc = np.empty((4, 8))
+    hk = np.empty((4, 8))
+    hv1 = np.empty(8)
+    hv2 = np.empty(8)
+    hv3 = np.empty(8)
     h_phi = -1.0
     if n_out > 0 and j_out > 0:
         transit_accel(t_start, seg[0], y[:n], y[n:], acc, data, work)
@@ -371,8 +551,8 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
         sg = seg[kb]
         ko = opi[kb]
         lam = lam_all[ko]
-        Vr = VrT_all[ko]
-        Vi = ViT_all[ko]
+        VrT = VrT_all[ko]
+        ViT = ViT_all[ko]
         Wr = Wr_all[ko]
         Wi = Wi_all[ko]
         J = J_all[ko]
@@ -380,31 +560,10 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
         ilam = 1.0 / lam
         WhR = WhR_all[ko]
         WhI = WhI_all[ko]
-        # h is one cubic per roller on this interval: its third derivative from h'' at two interior
-        # points (never at the ends, where rounding may pick the neighbouring phase)
-        tq1 = t_a + 0.25 * (t_b - t_a)
-        tq2 = t_a + 0.75 * (t_b - t_a)
-        separation(tq1, gcoef, garr, hv1, hv2, hv3)
-        separation(tq2, gcoef, garr, hk[0], hk[1], hk[2])
-        h3 = np.empty(8)
-        hq0 = np.empty(8)
-        hq1 = np.empty(8)
-        hq2 = np.empty(8)
-        for i in range(8):
-            h3[i] = (hk[2, i] - hv3[i]) / (tq2 - tq1)
-            hq0[i] = hv1[i]
-            hq1[i] = hv2[i]
-            hq2[i] = hv3[i]
+        tq1 = _grip_cubic(t_a, t_b, gcoef, garr, hc, hk)
         h_phi = -1.0
-        # modal coordinates of the current state: z = W y
-        for k in range(p):
-            sr = 0.0
-            si = 0.0
-            for i in range(m):
-                sr += Wr[k, i] * y[i]
-                si += Wi[k, i] * y[i]
-            z[k] = complex(sr, si)
-        _remainder(t, sg, y, z, lam, Wr, Wi, J, Nu, n, data, work, acc, ru, Gh)
+        _to_modal(Wr, Wi, y, z)
+        _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu)
         nfev += 1
         last = False
         while not last:
@@ -416,55 +575,23 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                 status = 2
                 break
             if h != h_phi:
-                for k in range(p):
-                    zh = lam[k] * (0.5 * h)
-                    e2, P12[k], P22[k], P32[k], P42[k] = _phis(zh)
-                    E2[k] = e2
-                    e, P1[k], P2[k], P3[k], P4[k] = _phis(2.0 * zh)
-                    E[k] = e
+                _phi_tables(lam, h, ph, ph2)
                 h_phi = h
-            # exact grip forcing: modal Taylor coefficients c_k = W_h h^(k)(t), then
-            # F(tau) = sum_k tau^(k+1) phi_(k+1)(lam tau) c_k
-            # Taylor coefficients at t of the interval's cubic (expanded from the interior point tq1)
-            dq = t - tq1
-            for i in range(8):
-                hk[0, i] = hq0[i] + dq * (hq1[i] + dq * (0.5 * hq2[i] + dq * h3[i] / 6.0))
-                hk[1, i] = hq1[i] + dq * (hq2[i] + 0.5 * dq * h3[i])
-                hk[2, i] = hq2[i] + dq * h3[i]
-                hk[3, i] = h3[i]
-            for k in range(p):
-                for d in range(4):
-                    sr = 0.0
-                    si = 0.0
-                    for i in range(8):
-                        sr += WhR[k, i] * hk[d, i]
-                        si += WhI[k, i] * hk[d, i]
-                    ck[d, k] = complex(sr, si)
-                hh = 0.5 * h
-                Fh2[k] = hh * (P12[k] * ck[0, k] + hh * (P22[k] * ck[1, k] + hh * (P32[k] * ck[2, k] + hh * P42[k] * ck[3, k])))
-                Fh[k] = h * (P1[k] * ck[0, k] + h * (P2[k] * ck[1, k] + h * (P3[k] * ck[2, k] + h * P4[k] * ck[3, k])))
-            for k in range(p):
-                za[k] = E2[k] * z[k] + Fh2[k] + 0.5 * h * P12[k] * Nu[k]
-            _to_phys(za, Vr, Vi, wgt, yt)
-            _remainder(t + 0.5 * h, sg, yt, za, lam, Wr, Wi, J, Na, n, data, work, acc, ra, Gh)
-            for k in range(p):
-                zb[k] = E2[k] * z[k] + Fh2[k] + 0.5 * h * P12[k] * Na[k]
-            _to_phys(zb, Vr, Vi, wgt, yt)
-            _remainder(t + 0.5 * h, sg, yt, zb, lam, Wr, Wi, J, Nb, n, data, work, acc, rb, Gh)
-            for k in range(p):
-                zc[k] = E2[k] * za[k] + (Fh[k] - E2[k] * Fh2[k]) + 0.5 * h * P12[k] * (2.0 * Nb[k] - Nu[k])
-            _to_phys(zc, Vr, Vi, wgt, yt)
-            _remainder(t + h, sg, yt, zc, lam, Wr, Wi, J, Nc, n, data, work, acc, rc, Gh)
+            _grip_taylor(t - tq1, hc, hk)
+            _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2)
+            _half_step(z, Fh2, ph2, Nu, h, za)
+            _to_phys(za, VrT, ViT, wgt, yt)
+            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, ra, Na)
+            _half_step(z, Fh2, ph2, Na, h, zb)
+            _to_phys(zb, VrT, ViT, wgt, yt)
+            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rb, Nb)
+            _stage_c(za, Fh, Fh2, ph2, Nu, Nb, h, zc)
+            _to_phys(zc, VrT, ViT, wgt, yt)
+            _remainder(t + h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rc, Nc)
             nfev += 3
-            for k in range(p):
-                f1 = P1[k] - 3.0 * P2[k] + 4.0 * P3[k]
-                f2 = P2[k] - 2.0 * P3[k]
-                f3 = -P2[k] + 4.0 * P3[k]
-                z4[k] = E[k] * z[k] + Fh[k] + h * (f1 * Nu[k] + 2.0 * f2 * (Na[k] + Nb[k]) + f3 * Nc[k])
-                z2 = E[k] * z[k] + Fh[k] + h * (P1[k] * Nu[k] + P2[k] * (Nc[k] - Nu[k]))
-                dz[k] = z4[k] - z2
-            _to_phys(z4, Vr, Vi, wgt, ynew)
-            _to_phys(dz, Vr, Vi, wgt, yt)
+            _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz)
+            _to_phys(z4, VrT, ViT, wgt, ynew)
+            _to_phys(dz, VrT, ViT, wgt, yt)
             err, finite = _error_norm(yt, y, ynew, rtol, atol, ymax)
             if not finite or not (err == err):
                 if h < 1e-9 * (1.0 + abs(t)):
@@ -475,53 +602,8 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                 nrej += 1
                 continue
             if err <= 1.0:
-                # dense output: exact integral of the quadratic interpolant of N over (t, t + tau]
-                tau_prev = -1.0
-                d_prev = -1.0
-                while j_out < n_out and t_out[j_out] <= t + h:
-                    tau = t_out[j_out] - t
-                    if tau_prev < 0.0:
-                        for k in range(p):
-                            es[k] = np.exp(lam[k] * tau)
-                    else:
-                        d = tau - tau_prev
-                        if d != d_prev:
-                            for k in range(p):
-                                ed[k] = np.exp(lam[k] * d)
-                            d_prev = d
-                        for k in range(p):
-                            es[k] = es[k] * ed[k]
-                    tau_prev = tau
-                    sig = tau / h
-                    for k in range(p):
-                        zk = lam[k] * tau
-                        e = es[k]
-                        if zk.real * zk.real + zk.imag * zk.imag < 0.25:
-                            _, p1, p2, p3, p4 = _phis(zk)
-                        else:
-                            iz = ilam[k] * (1.0 / tau)
-                            p1 = (e - 1.0) * iz
-                            p2 = (p1 - 1.0) * iz
-                            p3 = (p2 - 0.5) * iz
-                            p4 = (p3 - 1.0 / 6.0) * iz
-                        mid = 0.5 * (Na[k] + Nb[k])
-                        c1 = -3.0 * Nu[k] + 4.0 * mid - Nc[k]
-                        c2 = 2.0 * Nu[k] - 4.0 * mid + 2.0 * Nc[k]
-                        frc = tau * (p1 * ck[0, k] + tau * (p2 * ck[1, k] + tau * (p3 * ck[2, k] + tau * p4 * ck[3, k])))
-                        zs[k] = e * z[k] + frc + tau * (p1 * Nu[k] + sig * p2 * c1 + 2.0 * sig * sig * p3 * c2)
-                    _to_phys(zs, Vr, Vi, wgt, yt)
-                    for i in range(m):
-                        y_out[j_out, i] = yt[i]
-                    separation(t_out[j_out], gcoef, garr, hv1, hv2, hv3)
-                    for i in range(n):
-                        rm = 0.5 * (ra[i] + rb[i])
-                        s_ = ru[i] + sig * (-3.0 * ru[i] + 4.0 * rm - rc[i]) + sig * sig * (2.0 * ru[i] - 4.0 * rm + 2.0 * rc[i])
-                        for j in range(m):
-                            s_ += J[i, j] * yt[j]
-                        for j in range(8):
-                            s_ += Gh[i, j] * hv1[j]
-                        a_out[j_out, i] = s_
-                    j_out += 1
+                j_out = _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr,
+                                      z, ck, Nu, Na, Nb, Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3)
                 fac = _grow(err, err_old)
                 err_old = max(err, 1e-4)
                 t = t + h
@@ -531,7 +613,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
                     z[k] = z4[k]
                 nacc += 1
                 if not last:
-                    _remainder(t, sg, y, z, lam, Wr, Wi, J, Nu, n, data, work, acc, ru, Gh)
+                    _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu)
                     nfev += 1
                 h = h * fac
             else:
@@ -550,7 +632,7 @@ def etd4(y0, t_start, t_end, breakpoints, seg, opi, rtol, atol, h_init, h_max, m
 @numba.njit(cache=True)
 def sample_forces(y_out, data, out):
     """Element force outputs (absorber spring and damper forces) at the samples, shape (n_samples, n_forces)."""
-    pb, A_idx, A_coef, A_cnt = data[0], data[1], data[2], data[3]
+    p_battery, A_idx, A_coef, A_cnt = data.p_battery, data.A_idx, data.A_coef, data.A_cnt
     m = y_out.shape[1]
     n = m // 2
     nu = A_idx.shape[0]
@@ -567,7 +649,7 @@ def sample_forces(y_out, data, out):
                 sd += A_coef[k, mm] * y_out[j, n + A_idx[k, mm]]
             u[k] = s
             ud[k] = sd
-        battery_forces(u, ud, z, z, z, pb, buf)
+        battery_forces(u, ud, z, z, z, p_battery, buf)
         out[j] = buf
 
 
@@ -603,24 +685,21 @@ def _member_metrics(t_out, y_out, a_out, data, n_points, idx15, gamma_mask, mean
 
 
 @numba.njit(cache=True, nogil=True)
-def etd4_member(pb, t_end, breakpoints, seg, opi, rtol, atol, h_max, max_steps, ymax, t_out, data, n_points, idx15,
-                gamma_mask, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all, wgt_all, Gh, WhR_all, WhI_all, mean, mx):
+def etd4_member(pb, t_end, intervals, control, t_out, data, ops, n_points, idx15, gamma_mask, mean, mx):
     """One member of a batch: the transit with battery parameters ``pb`` (``data`` with ``pb`` in
-    place of its first entry) from rest, reduced to Gamma and Mean/Max(|a|) of the 15 points.
+    place of its ``p_battery``) from rest, reduced to Gamma and Mean/Max(|a|) of the 15 points.
 
     Compiled without the GIL, so a thread pool runs members in parallel. Returns
     (gamma, status, nfev, t_reached); a failed member gets Gamma = NaN and its status.
     """
-    m = atol.shape[0]
+    m = control.atol.shape[0]
     n = m // 2
-    di = (pb,) + data[1:]
-    work = make_work(n, data[1].shape[0], data[16].shape[0])
+    di = TransitData(pb, *data[1:])  # p_battery is the first field
+    work = make_work(n, data.A_idx.shape[0], data.bset.shape[0])
     y_out = np.empty((t_out.shape[0], m))
     a_out = np.empty((t_out.shape[0], n))
     y0 = np.zeros(m)
-    st, t, nf, na, nr = etd4(y0, 0.0, t_end, breakpoints, seg, opi, rtol, atol, 1e-2, h_max, max_steps, ymax,
-                             t_out, y_out, a_out, di, work, lam_all, VrT_all, ViT_all, Wr_all, Wi_all, J_all,
-                             wgt_all, Gh, WhR_all, WhI_all)
+    st, t, nf, na, nr = etd4(y0, 0.0, t_end, intervals, control, t_out, y_out, a_out, di, work, ops)
     if st == 0:
         g = _member_metrics(t_out, y_out, a_out, di, n_points, idx15, gamma_mask, mean, mx)
     else:

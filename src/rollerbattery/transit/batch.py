@@ -26,18 +26,17 @@ import numpy as np
 from ..model.elements import BATTERY_PARAMS
 from ..model.system import POINTS
 from ..parameters import MIN_STROKE_SCALE, Absorber, Parameters
-from .integrator import STATUS, compiled
+from .integrator import compiled
 from .operators import ModalOperators
+from .prepare import Prepared, cached_operators, prepare
 from .result import GAMMA_POINTS
-from .simulate import Prepared, Solver, _cached_operators, prepare
+from .solver import Solver
+from .status import TransitStatus
 
-__all__ = ["TransitBatch", "BatchResult", "DESIGN_FIELDS", "STATUS_INVALID"]
+__all__ = ["TransitBatch", "BatchResult", "DESIGN_FIELDS"]
 
 DESIGN_FIELDS: tuple[str, ...] = ("f", "zeta", "xi_k", "xi_d", "x")
 """The five tuning parameters of one absorber in a design row."""
-
-STATUS_INVALID = 4
-"""Status of a member whose parameters are outside their allowed ranges (not integrated)."""
 
 _RANGES = {"f": (0.0, 100.0, False), "zeta": (0.0, 10.0, True), "xi_k": (-1.0, 1.0, False),
            "xi_d": (-1.0, 1.0, False), "x": (MIN_STROKE_SCALE, 100.0, True)}
@@ -54,9 +53,9 @@ class BatchResult:
         Eq. 9 (NaN for a failed member).
     mean, max : ndarray, shape (N, 15)
         Mean(|a|) and Max(|a|) of P1..P8, A1..A4, B1, B2, C (NaN for a failed member, as Gamma).
-    status : ndarray of int, shape (N,)
-        0 success; 1-3 integrator failures (:data:`~rollerbattery.transit.integrator.STATUS`);
-        4 parameters out of range.
+    status : ndarray of int64, shape (N,)
+        Integer values of :class:`~rollerbattery.transit.status.TransitStatus`: ``SUCCESS`` (0), an
+        integrator failure (1-3) or ``INVALID_PARAMETERS`` (4, not integrated).
     messages : list of str
         Human-readable status per member.
     nfev : ndarray of int, shape (N,)
@@ -115,17 +114,17 @@ class TransitBatch:
         if set(ref.absorbers) != set(params.absorbers):
             raise ValueError("reference parameters must install the same absorbers as params")
         if operators is None:
-            operators = _cached_operators(ref.model_dump_json(), float(speed or params.transit.speed),
-                                          solver.subdivisions)
+            operators = cached_operators(ref.model_dump_json(), float(speed or params.transit.speed),
+                                         solver.subdivisions)
         self.params = params
         self.solver = solver
         self.prep: Prepared = prepare(params, speed, solver, operators)
         self.absorbers: tuple[str, ...] = self.prep.system.absorbers
         self._base = self.prep.system.p_battery.copy()
-        gen = self.prep.equations._gen
-        self._idx15 = np.array([gen.BATTERY_POINTS.index(p) for p in POINTS], dtype=np.int64)
+        names = self.prep.equations.point_names
+        self._idx15 = np.array([names.index(p) for p in POINTS], dtype=np.int64)
         self._gmask = np.array([p in GAMMA_POINTS for p in POINTS], dtype=np.bool_)
-        self._npts = len(gen.BATTERY_POINTS)
+        self._npts = len(names)
 
     # -- designs ------------------------------------------------------------------------------------
     @property
@@ -235,18 +234,15 @@ class TransitBatch:
         tr = np.zeros(Nv)
         if Nv:
             prep, s = self.prep, self.solver
-            m = 2 * prep.system.n
             fn = compiled().etd4_member
-            atol = np.full(m, s.atol)
-            args = (prep.equations.grip.duration, prep.breakpoints, prep.seg, prep.opi, s.rtol, atol, s.max_step,
-                    s.max_steps, s.divergence, prep.t_out, prep.equations.data, self._npts, self._idx15,
-                    self._gmask, *prep._arrays)
+            args = (prep.equations.grip.duration, prep.intervals, s.step_control(2 * prep.system.n), prep.t_out,
+                    prep.equations.data, prep.arrays, self._npts, self._idx15, self._gmask)
 
             def one(i: int) -> None:
                 try:
                     g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i])
                 except ZeroDivisionError:  # the compiled model divided by zero: a diverged member
-                    g[i], st[i], tr[i] = np.nan, 3, np.nan
+                    g[i], st[i], tr[i] = np.nan, TransitStatus.DIVERGED, np.nan
                     mean[i], mx[i] = np.nan, np.nan
 
             n_threads = (os.cpu_count() or 1) if threads is None else max(1, int(threads))
@@ -259,21 +255,22 @@ class TransitBatch:
         G = np.full(N, np.nan)
         MEAN = np.full((N, len(POINTS)), np.nan)
         MAX = np.full((N, len(POINTS)), np.nan)
-        ST = np.full(N, STATUS_INVALID, dtype=np.int64)
+        ST = np.full(N, TransitStatus.INVALID_PARAMETERS, dtype=np.int64)
         NF = np.zeros(N, dtype=np.int64)
         G[valid], MEAN[valid], MAX[valid], ST[valid], NF[valid] = g, mean, mx, st, nf
         msgs: list[str] = []
         j = 0
         for i in range(N):
             if not valid[i]:
-                msgs.append(f"invalid parameters: {reasons[i]}")
+                msgs.append(TransitStatus.INVALID_PARAMETERS.message(detail=reasons[i]))
                 continue
-            msgs.append("success" if st[j] == 0 else f"{STATUS.get(int(st[j]), 'failure')} at t = {tr[j]:.6g}")
+            msgs.append(TransitStatus(int(st[j])).message(tr[j]))
             j += 1
         return BatchResult(G, MEAN, MAX, ST, msgs, NF, time.perf_counter() - t0)
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
         """Batched objective for :func:`rollerbattery.design.evolution.evolve`: (Gamma, reasons)."""
         r = self.evaluate(X)
-        reasons = [None if s == 0 else msg for s, msg in zip(r.status, r.messages)]
-        return np.where(r.status == 0, r.gamma, np.inf), reasons
+        ok = r.status == TransitStatus.SUCCESS
+        reasons = [None if k else msg for k, msg in zip(ok, r.messages)]
+        return np.where(ok, r.gamma, np.inf), reasons

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.contracts import Intervals, ModalArrays
+
 __all__ = ["COND_MAX", "ModalOperators", "OperatorError", "element_operators"]
 
 
@@ -55,7 +57,7 @@ class ModalOperators:
     cond: np.ndarray
     Gh: np.ndarray
 
-    def intervals(self, equations) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def intervals(self, equations) -> Intervals:
         """Breakpoints refined by the sub-intervals, with the element and operator of each interval.
 
         Parameters
@@ -65,9 +67,8 @@ class ModalOperators:
 
         Returns
         -------
-        breakpoints : ndarray
-        seg : ndarray of int, cable element per interval
-        opi : ndarray of int, operator per interval
+        Intervals
+            ``breakpoints``, the cable element ``seg`` and the operator ``opi`` of each interval.
         """
         nt = equations.node_times
         k = self.subdivisions
@@ -80,13 +81,13 @@ class ModalOperators:
         seg = np.array([equations.segment(t) for t in mids], dtype=np.int64)
         frac = (mids - nt[seg]) / (nt[seg + 1] - nt[seg])
         opi = (seg * k + np.minimum((frac * k).astype(np.int64), k - 1)).astype(np.int64)
-        return bp, seg, opi
+        return Intervals(bp, seg, opi)
 
-    def arrays(self) -> tuple:
-        """The arrays in the order the compiled integrator takes them."""
+    def arrays(self) -> ModalArrays:
+        """The arrays the compiled integrator takes, with the modal grip forcing W_h = W[:, n:] G_h."""
         Wh = (self.Wr[:, :, self.n:] + 1j * self.Wi[:, :, self.n:]) @ self.Gh
-        return (self.lam, self.VrT, self.ViT, self.Wr, self.Wi, self.J, self.wgt, self.Gh,
-                np.ascontiguousarray(Wh.real), np.ascontiguousarray(Wh.imag))
+        return ModalArrays(lam=self.lam, VrT=self.VrT, ViT=self.ViT, Wr=self.Wr, Wi=self.Wi, J=self.J, wgt=self.wgt,
+                           Gh=self.Gh, WhR=np.ascontiguousarray(Wh.real), WhI=np.ascontiguousarray(Wh.imag))
 
     @property
     def n(self) -> int:
@@ -202,7 +203,7 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     nt = equations.node_times
     ne = len(nt) - 1
     lams, Vrs, Vis, Wrs, Wis, Js, wgts, conds = [], [], [], [], [], [], [], []
-    gen = equations._gen
+    kernels = equations.kernels
     work = equations.work()
     if subdivisions < 1:
         raise ValueError(f"subdivisions = {subdivisions}: must be >= 1")
@@ -210,7 +211,7 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     for e, t in items:
         J = np.zeros((n, m))
         try:
-            gen.transit_jacobian(t, e, eps, equations.data, work, J)
+            kernels.transit_jacobian(t, e, eps, equations.data, work, J)
         except ZeroDivisionError:  # e.g. a mass matrix singular in floating point
             raise OperatorError(f"cable element {e}: the model cannot be evaluated at rest "
                                 f"(division by zero)") from None

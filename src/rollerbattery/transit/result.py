@@ -14,15 +14,17 @@ from typing import Any
 
 import numpy as np
 
+from ..model.contracts import TransitData
 from ..model.system import POINTS
 from .integrator import compiled
-from .simulate import Prepared, status_message
+from .prepare import Prepared
+from .status import TransitStatus
 
 GAMMA_POINTS: tuple[str, ...] = ("C", "B1", "B2", "A1", "A2", "A3", "A4")
 """Points entering Gamma of Eq. 9 (the sheaves P_i are excluded)."""
 
 
-def point_accelerations(prep: Prepared, y: np.ndarray, a: np.ndarray, data: tuple | None = None) -> np.ndarray:
+def point_accelerations(prep: Prepared, y: np.ndarray, a: np.ndarray, data: TransitData | None = None) -> np.ndarray:
     """Acceleration vectors of the 15 output points, shape (n_samples, 15, 2) (e1, e2 components).
 
     Parameters
@@ -31,11 +33,11 @@ def point_accelerations(prep: Prepared, y: np.ndarray, a: np.ndarray, data: tupl
         The prepared transit.
     y, a : ndarray
         Samples of the state [q, q'] (n_samples, 2n) and of q'' (n_samples, n).
-    data : tuple, optional
+    data : TransitData, optional
         Kernel data (default ``prep.equations.data``; a batch passes each member's).
     """
     eq = prep.equations
-    names = eq._gen.BATTERY_POINTS
+    names = eq.point_names
     pts = np.empty((len(prep.t_out), len(names), 3, 2))
     compiled().sample_points(prep.t_out, y, a, eq.data if data is None else data, len(names), pts)
     idx = [names.index(p) for p in POINTS]
@@ -82,8 +84,8 @@ class TransitResult:
         Mean(|a|) and Max(|a|) per point (Tables 7-8); NaN when the integration failed.
     gamma : float
         Eq. 9; NaN when the integration failed.
-    status : int
-        0 for success (see :data:`rollerbattery.transit.integrator.STATUS`).
+    status : TransitStatus
+        :attr:`TransitStatus.SUCCESS` (0) or the failure.
     message : str
     speed : float
     counts : dict
@@ -108,7 +110,7 @@ class TransitResult:
     mean: np.ndarray
     max: np.ndarray
     gamma: float
-    status: int
+    status: TransitStatus
     message: str
     speed: float
     counts: dict = field(default_factory=dict)
@@ -120,7 +122,7 @@ class TransitResult:
                      counts: dict, timing: dict | None = None, message: str | None = None) -> "TransitResult":
         """Assemble the result from the integrator's samples.
 
-        A failed integration (``status != 0``) keeps its time histories up to ``t_reached`` (NaN beyond),
+        A failed integration (any status but ``SUCCESS``) keeps its time histories up to ``t_reached`` (NaN beyond),
         but Mean, Max and Gamma are NaN: they are statistics of the whole window, and a part of it
         would understate them.
 
@@ -130,8 +132,8 @@ class TransitResult:
             The prepared transit.
         y, a : ndarray
             State and q'' samples from :func:`~rollerbattery.transit.simulate.run`.
-        status : int
-            Integrator status.
+        status : TransitStatus or int
+            Integrator status (an integer value of :class:`TransitStatus`).
         t_reached : float
             Time reached.
         counts : dict
@@ -139,8 +141,9 @@ class TransitResult:
         timing : dict, optional
             Wall times.
         message : str, optional
-            Status message (default: from ``status`` and ``t_reached``).
+            Status message (default: :meth:`TransitStatus.message` of ``status`` at ``t_reached``).
         """
+        status = TransitStatus(status)
         eq = prep.equations
         sysm = eq.system
         n = sysm.n
@@ -148,12 +151,12 @@ class TransitResult:
         acc = point_accelerations(prep, y, a)
         amag = np.linalg.norm(acc, axis=-1)
         ok = np.isfinite(amag).all(axis=1)
-        if status == 0 and ok.any():
+        if status is TransitStatus.SUCCESS and ok.any():
             mean, mx, gamma = metrics(t[ok], amag[ok])
         else:
             mean, mx = np.full(len(POINTS), np.nan), np.full(len(POINTS), np.nan)
             gamma = float("nan")
-        gen = eq._gen
+        gen = eq.kernels
         forces = np.empty((len(t), len(gen.BATTERY_FORCES)))
         compiled().sample_forces(np.nan_to_num(y), eq.data, forces)
         ab = sysm.absorbers
@@ -167,7 +170,7 @@ class TransitResult:
         s = prep.solver
         return cls(time=t, acceleration=acc, q=y[:, :n].copy(), dofs=sysm.dofs, absorbers=ab, stroke=stroke,
                    spring_force=spring, damper_force=damper, theta_cab=th, b=bb, h=h, mean=mean, max=mx,
-                   gamma=gamma, status=status, message=message or status_message(status, t_reached),
+                   gamma=gamma, status=status, message=message or status.message(t_reached),
                    speed=float(eq.speed), counts=counts, timing=timing or {},
                    solver={"method": s.method, "rtol": s.rtol, "atol": s.atol, "sample_rate": s.sample_rate,
                            "max_step": s.max_step, "subdivisions": s.subdivisions})
@@ -176,7 +179,7 @@ class TransitResult:
     @property
     def ok(self) -> bool:
         """True when the integration reached the end of the window."""
-        return self.status == 0
+        return self.status == TransitStatus.SUCCESS
 
     @property
     def acceleration_magnitude(self) -> np.ndarray:
@@ -190,9 +193,9 @@ class TransitResult:
     def to_dict(self) -> dict[str, Any]:
         """Plain-data summary (no time histories), JSON-ready: NaN (a failed transit) becomes ``None``."""
         points = {p: {k: _finite_or_none(v) for k, v in row.items()} for p, row in self.table().items()}
-        return {"points": points, "gamma": _finite_or_none(self.gamma), "status": self.status, "message": self.message,
-                "speed": self.speed, "absorbers": list(self.absorbers), "counts": self.counts,
-                "timing": self.timing, "solver": self.solver}
+        return {"points": points, "gamma": _finite_or_none(self.gamma), "status": int(self.status),
+                "message": self.message, "speed": self.speed, "absorbers": list(self.absorbers),
+                "counts": self.counts, "timing": self.timing, "solver": self.solver}
 
     def to_dataset(self):
         """The time histories as an xarray Dataset (coords ``time``, ``point``, ``absorber``, ...)."""
@@ -215,7 +218,7 @@ class TransitResult:
             coords={"time": self.time, "point": list(POINTS), "component": ["e1", "e2"],
                     "absorber": list(self.absorbers), "dof": list(self.dofs),
                     "roller": [f"P{i}" for i in range(1, 9)]},
-            attrs={"gamma": self.gamma, "status": self.status, "message": self.message, "speed": self.speed,
+            attrs={"gamma": self.gamma, "status": int(self.status), "message": self.message, "speed": self.speed,
                    **{f"solver_{k}": v for k, v in self.solver.items()},
                    **{f"count_{k}": v for k, v in self.counts.items()},
                    "units": "nondimensional (lengths L_b, time 1/omega_c)"},

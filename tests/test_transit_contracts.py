@@ -1,0 +1,100 @@
+"""Named contracts of the compiled kernels and the one status enumeration of the transit."""
+
+import inspect
+import re
+
+import numpy as np
+import pytest
+
+from rollerbattery.model import contracts
+from rollerbattery.model.contracts import Intervals, ModalArrays, StepControl, TransitData, TransitWork
+from rollerbattery.model.system import System
+from rollerbattery.model.transit_equations import TransitEquations
+from rollerbattery.transit.prepare import prepare
+from rollerbattery.transit.solver import Solver
+from rollerbattery.transit.status import TransitStatus
+
+CONTRACTS = (TransitData, TransitWork, ModalArrays, StepControl, Intervals)
+
+
+def test_every_contract_is_exported():
+    assert set(contracts.__all__) == {c.__name__ for c in CONTRACTS}
+
+
+@pytest.mark.parametrize("cls", CONTRACTS, ids=lambda c: c.__name__)
+def test_every_field_is_documented(cls):
+    """Each field has its own numpydoc entry ``name : type, shape ...`` with a description below it."""
+    doc = inspect.cleandoc(cls.__doc__)
+    assert "\nAttributes\n----------\n" in doc
+    for name in cls._fields:
+        m = re.search(rf"^{re.escape(name)} : (.+)\n    \S", doc, flags=re.MULTILINE)
+        assert m, f"{cls.__name__}.{name} is not documented"
+    entries = re.findall(r"^(\w+) : ", doc, flags=re.MULTILINE)
+    assert entries == list(cls._fields)  # in the order of the fields, none left over
+
+
+def test_equations_hand_the_kernels_named_tuples(params):
+    eq = TransitEquations(System(params, vehicle=True))
+    assert type(eq.data) is TransitData
+    n = eq.system.n
+    assert eq.data.arrival.shape == (8,) and np.array_equal(eq.data.arrival, eq.grip.arrival)
+    assert eq.data.D.shape == (n,) and eq.data.K_ptr.shape == (n + 1,)
+    assert eq.data.A_idx is eq.system.A_idx and eq.data.p_battery is eq.system.p_battery
+    work = eq.work()
+    assert type(work) is TransitWork
+    assert work.h.shape == (8,) and work.F.shape == (n,) and work.Mb.shape == (len(eq.bset),) * 2
+    assert eq.point_names == tuple(eq.kernels.BATTERY_POINTS)
+
+
+@pytest.mark.parametrize("method", ["etd4", "bs3"])
+def test_prepared_transit_hands_the_integrator_named_tuples(params, method):
+    prep = prepare(params.with_absorbers("none"), solver=Solver(method=method))
+    iv = prep.intervals
+    assert type(iv) is Intervals and iv.breakpoints.shape == (iv.seg.shape[0] + 1,) == (iv.opi.shape[0] + 1,)
+    if method == "etd4":
+        ops = prep.arrays
+        assert type(ops) is ModalArrays
+        assert ops.lam.shape[0] == ops.Wr.shape[0] == ops.WhR.shape[0] and int(iv.opi.max()) < ops.lam.shape[0]
+    else:
+        assert prep.arrays is None
+    m = 2 * prep.system.n
+    ctl = Solver(method=method).step_control(m)
+    assert type(ctl) is StepControl and ctl.atol.shape == (m,)
+    assert ctl.h_init == (1e-2 if method == "etd4" else 1e-3)
+
+
+def test_status_values_are_the_kernel_codes():
+    """The compiled integrators return 0-3; the batch and the operators add 4 and 5, the sweeps -1."""
+    assert [int(s) for s in TransitStatus] == [0, 1, 2, 3, 4, 5, -1]
+    assert TransitStatus(0) is TransitStatus.SUCCESS and TransitStatus.SUCCESS.ok
+    assert not any(s.ok for s in TransitStatus if s is not TransitStatus.SUCCESS)
+
+
+def test_status_messages():
+    assert TransitStatus.SUCCESS.message(12.5) == "success"
+    assert TransitStatus.TOO_MANY_STEPS.message(15.59341) == "too many steps at t = 15.5934"
+    assert TransitStatus.DIVERGED.message(float("nan")) == "diverged (non-finite or beyond ymax) at t = nan"
+    assert TransitStatus.INVALID_PARAMETERS.message(detail="f_A1 = -1.0 outside (0.0, 100.0)") == \
+        "invalid parameters: f_A1 = -1.0 outside (0.0, 100.0)"
+    assert TransitStatus.NO_OPERATORS.message(detail="e; try bs3") == "no exponential operators: e; try bs3"
+    assert TransitStatus.NOT_RUN.message() == "not run"
+
+
+def test_kernels_unpack_the_contracts_in_field_order():
+    """The hot kernels unpack ``data`` and ``work`` once (cheaper than field reads in numba): by the fields' names."""
+    import ast
+    from pathlib import Path
+
+    import rollerbattery
+
+    root = Path(rollerbattery.__file__).parent
+    fields = {"data": TransitData._fields, "work": TransitWork._fields}
+    unpacked = []
+    for path in (root / "model" / "_kernels_template.py", root / "transit" / "_integrator_template.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Assign) and isinstance(node.value, ast.Name) and node.value.id in fields
+                    and isinstance(node.targets[0], ast.Tuple)):
+                names = tuple(e.id for e in node.targets[0].elts)
+                assert names == fields[node.value.id], f"{path.name}:{node.lineno}"
+                unpacked.append(node.value.id)
+    assert unpacked.count("data") >= 2 and unpacked.count("work") >= 1  # accel_given_h, transit_points
