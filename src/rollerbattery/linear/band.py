@@ -5,7 +5,7 @@ Lambda (Eq. 8) integrates the acceleration FRCs from f0 to f1; the paper does no
 modes 1-9 and the absorber tunings (docs/model.md, "The band"): the paper's modes span 0.059-0.315 without absorbers (Table 1) and
 0.056-0.327 with them (Tables 4-5), its tunings 0.057-0.321 (Table 3). The grid is uniform,
 :data:`DEFAULT_N_FREQS` = 1001 points (for the paper's Table 3 designs and the uncontrolled battery,
-Lambda on it differs from that on 8001 points by at most 1.4e-6 relative; ``tests/test_frc.py`` checks
+Lambda on it differs from that on 8001 points by at most 1.4e-6 relative; ``tests/paper/test_frc.py`` checks
 0.5 %).
 
 This module only validates and builds grids (numpy only, cheap to import); the ``frc`` and

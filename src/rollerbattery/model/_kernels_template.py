@@ -61,7 +61,7 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
     """q'' with the grip separations already in ``work.h``, ``work.hd``, ``work.hdd``.
 
     ``data`` and ``work`` are unpacked once, into variables named and ordered as the contracts' fields
-    (tests/test_transit_contracts.py checks them): read field by field, each array would cost a
+    (tests/unit/test_transit_contracts.py checks them): read field by field, each array would cost a
     reference count taken and released per call, which numba does not elide in this function (4 % of
     a transit).
     """

@@ -35,7 +35,7 @@ How to add a stage
 3. In :data:`STAGES`, replace the stage's ``pending=...`` entry by ``run="module:function"`` (or add a new
    :class:`Stage`), with ``covers`` naming the paper's tables and figures and ``requires`` the stages it
    reads. The order of :data:`STAGES` is the execution order.
-4. Add the stage to the browser test's budget if it needs a cost knob (``tests/test_report_browser.py``)
+4. Add the stage to the browser test's budget if it needs a cost knob (``tests/integration/test_report_browser.py``)
    and check that ``make reproduce`` stays within its time limit.
 """
 

@@ -18,7 +18,7 @@ from rollerbattery.design.nonlinear import (DesignInputError, NonlinearObjective
                                             design_nonlinear, search_space)
 from rollerbattery.parameters import Absorber, Parameters, absorbers_to_toml, load_absorbers, preset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OUR_DESIGN = ROOT / "examples" / "designs" / "nonlinear_design_v0025.toml"
 JSON_KEYS = {"absorbers", "gamma", "gamma_uncontrolled", "gamma_paper_nonlinear", "gamma_paper_linear",
               "generations", "wall_s", "at_bounds"}
@@ -185,6 +185,7 @@ def test_reference_gammas_regression_snapshot(small_run):
     assert doc["gamma_paper_nonlinear"] < doc["gamma_paper_linear"] < doc["gamma_uncontrolled"]
 
 
+@pytest.mark.slow
 def test_quick_cold_start_design_beats_table6_and_linear():
     """Acceptance at v_T = 0.025 with a CI budget: cold start (no paper design seeded), 25 x 20.
 
@@ -220,6 +221,7 @@ def reference_run():
     return design_nonlinear(**KILL_RUN).to_dict()
 
 
+@pytest.mark.slow
 def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     ck = tmp_path / "run.npz"
     # start-up may include a numba (re)compilation; the checkpoint is whole (atomic rename), never half-written
@@ -238,6 +240,7 @@ def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
             for n, a in load_absorbers(out).items()} == d["absorbers"]
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_design():
     distributed = pytest.importorskip("distributed")
     local = design_nonlinear(popsize=6, generations=3, seed=4)

@@ -1,3 +1,4 @@
+import pytest
 """Code generation: the printer keeps operator precedence; the cache is not stale."""
 
 import math
@@ -28,6 +29,7 @@ def test_printer_precedence(rng):
             assert math.isclose(fn(*x), ref(*x), rel_tol=1e-12), e
 
 
+@pytest.mark.slow
 def test_cached_module_matches_a_fresh_generation():
     mod = derive.generated()
     cached = open(mod.__file__).read()

@@ -12,7 +12,7 @@ from rollerbattery.design.structure import (StructureError, StructureProblem, de
                                             load_design, load_structure, one_dof_structure, refined_peak,
                                             structure_from_dict, warburton_h2)
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 MUS = (0.01, 0.03, 0.1)
 
 

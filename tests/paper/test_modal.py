@@ -20,7 +20,7 @@ def _modes(params, absorbers, n):
 def test_packaged_tables_match_shared_copy():
     shared = SHARED / "reference" / "paper_tables.json"
     if not shared.exists():
-        pytest.skip("../shared not present")
+        pytest.skip(f"{shared} not present: the paper's tables are compared with the shipped copy only")
     from rollerbattery.reference import tables
 
     assert tables() == json.loads(shared.read_text())

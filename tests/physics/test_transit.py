@@ -1,12 +1,10 @@
 """Vehicle transit: the paper's uncontrolled peaks, accuracy of the integrators, energy balance, failures."""
 
-import json
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import SHARED
 from rollerbattery.model.system import POINTS, System
 from rollerbattery.model.transit_equations import TransitEquations
 from rollerbattery.parameters import Parameters
@@ -27,7 +25,10 @@ def nonlinear(params):
 
 def test_uncontrolled_peaks_match_table8(uncontrolled):
     """Acceptance: Max(|a|) within +/-30 % of Table 8 at every point, P8 the largest roller peak."""
-    t8 = json.loads((SHARED / "reference" / "paper_tables.json").read_text())["table8_peak_abs_acceleration_v0025"]
+    # the paper's tables as shipped in the package (tests/paper/test_modal.py checks them against ../shared)
+    from rollerbattery.reference import tables
+
+    t8 = tables()["table8_peak_abs_acceleration_v0025"]
     assert uncontrolled.ok, uncontrolled.message
     ratio = uncontrolled.max / np.array(t8["uncontrolled"])
     assert list(t8["points"]) == list(POINTS)

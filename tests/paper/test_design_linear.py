@@ -16,7 +16,7 @@ from rollerbattery.design.objectives import frc_objective
 from rollerbattery.linear.frc import battery_frcs
 from rollerbattery.parameters import ABSORBER_NAMES, Parameters, load_absorbers
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 JSON_KEYS = {"absorbers", "objective", "objective_uncontrolled", "objective_paper", "generations", "wall_s"}
 BATTERY_JSON_KEYS = JSON_KEYS | {"band", "n_freqs", "bounds"}  # the battery also records its grid and DE bounds
 # the CI budget: 25 members x 60 generations (the paper's 350 take ~21 s per load); with seed 1 our
@@ -183,6 +183,7 @@ def test_cli_refuses_bad_structure_and_foreign_checkpoint(tmp_path, problems):
         design_battery("skew", popsize=6, generations=4, resume=bad, problem=problems["skew"])
 
 
+@pytest.mark.slow
 def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     ck = tmp_path / "run.npz"
     killed_at = run_and_kill([sys.executable, "-m", "rollerbattery.cli", "design-linear", *RUN, "--checkpoint", str(ck),
@@ -194,6 +195,7 @@ def test_cli_killed_run_resumes_to_the_same_design(tmp_path, reference_run):
     assert checkpoint_generation(ck) == GENS  # checkpointing continued into the resumed file
 
 
+@pytest.mark.slow
 def test_cli_dask_scheduler_gives_the_local_design(reference_run):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -8,6 +8,7 @@ from rollerbattery.study.sweep import speed_sweep
 distributed = pytest.importorskip("dask.distributed")
 
 
+@pytest.mark.slow
 def test_sweep_on_a_local_cluster_matches_threads():
     designs = "none,paper-nonlinear"
     speeds = (0.02, 0.03)

@@ -14,7 +14,7 @@ from rollerbattery.report import (PAPER_ITEMS, STAGES, Budget, Figure, Row, Stag
                                   run_reproduction)
 from rollerbattery.report.markdown import markdown_to_html, model_choices
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_rows_judge_their_tolerance():

@@ -14,7 +14,7 @@ import pytest
 from conftest import run_and_kill
 from rollerbattery.design.evolution import EvolutionResult, evolve, read_checkpoint
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(__file__).resolve().parents[2] / "src"
 SHIFT = np.array([0.3, -1.2, 2.0])
 SPHERE_BOUNDS = [(-5.0, 5.0)] * 3
 ROSEN_BOUNDS = [(-2.0, 2.0), (-1.0, 3.0)]
