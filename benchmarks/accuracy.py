@@ -55,7 +55,7 @@ def _metrics(eq, t: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, float]:
     from rollerbattery.transit.result import metrics
 
     n = eq.system.n
-    names = list(getattr(eq, "point_names", None) or eq._gen.BATTERY_POINTS)
+    names = list(eq.point_names)
     idx = [names.index(pt) for pt in POINTS]
     amag = np.empty((len(t), len(POINTS)))
     for k, (tt, y) in enumerate(zip(t, Y)):

@@ -553,7 +553,7 @@ def load_absorbers(spec: str | Path) -> dict[str, Absorber]:
     if spec_s in PRESET_NAMES:
         return preset(spec_s)
     if not Path(spec_s).exists():
-        raise ParameterError(f"--absorbers {spec_s!r}: neither a preset (none, {', '.join(PRESET_NAMES)}) nor a file")
+        raise ParameterError(f"absorbers = {spec_s!r}: neither a preset (none, {', '.join(PRESET_NAMES)}) nor a file")
     data = read_toml(spec_s)
     return _absorbers_from_tables(data.get("absorbers", {}), spec_s)
 

@@ -124,9 +124,10 @@ def load_params(params: Path | None, absorbers: str | None = None) -> _params.Pa
     """
     with refused(errors=(_params.ParameterError,)):
         p = _params.load(params)
-        if absorbers is not None:
+    if absorbers is not None:
+        with refused({"absorbers": "--absorbers"}, errors=(_params.ParameterError,)):
             p = p.with_absorbers(absorbers)
-        return p
+    return p
 
 
 def one_blas_thread() -> None:

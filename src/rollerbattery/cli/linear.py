@@ -70,7 +70,7 @@ def frc(
 
     spec = absorbers if absorbers is not None else f"paper-linear-{load}"
     p = load_params(params)
-    with refused(errors=(ParameterError,)):
+    with refused({"absorbers": "--absorbers"}, errors=(ParameterError,)):
         ctrl, unc = battery_frcs(p, spec, load, band=f_band, n_freqs=n_freqs)
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -28,7 +28,7 @@ def modal(
     n = modes if modes is not None else (9 if absorbers == "none" else 16)
     from ..report import modal_report
 
-    with refused(errors=(_params.ParameterError,)):
+    with refused({"absorbers": "--absorbers"}, errors=(_params.ParameterError,)):
         try:
             result, system, rows, table = modal_report(absorbers, n, params)
         except _params.ParameterError:

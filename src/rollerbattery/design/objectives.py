@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, _check_quantity, frequency_response, output_matrix,
+from ..linear.frc import (DEFAULT_FORCE, QUANTITIES, FRCResult, check_quantity, frequency_response, output_matrix,
                           resolve_freqs, roller_load)
 from ..model.system import POINTS, LinearSystem, System
 from ..parameters import ABSORBER_NAMES, TABLE2_MASSES, Absorber, Parameters
@@ -120,7 +120,7 @@ def frc_objective(result: FRCResult, kind: str = "area", quantity: str = "accele
         their square x frequency for ``h2``.
     """
     check_kind(kind)
-    _check_quantity(quantity)
+    check_quantity(quantity)
     pts = POINTS if points is None else ((points,) if isinstance(points, str) else tuple(points))
     return objective_from_amplitude(result.amplitude(quantity, points=pts), result.freqs, kind)
 
@@ -196,7 +196,7 @@ class LinearAbsorberProblem:
                  n_freqs: int | None = None, bounds=None) -> None:
         self.kind = check_kind(kind)
         self.quantity = quantity
-        self._p = _check_quantity(quantity)
+        self._p = check_quantity(quantity)
         absorbers = (absorbers,) if isinstance(absorbers, str) else tuple(absorbers)
         bad = [a for a in absorbers if a not in ABSORBER_NAMES]
         if bad or len(set(absorbers)) != len(absorbers) or not absorbers:

@@ -87,7 +87,24 @@ def default_freqs() -> np.ndarray:
     return frequency_grid()
 
 
-def _check_quantity(quantity: str) -> int:
+def check_quantity(quantity: str) -> int:
+    """Power of i*omega that turns a displacement response into ``quantity``.
+
+    Parameters
+    ----------
+    quantity : {"displacement", "velocity", "acceleration"}
+        The response quantity.
+
+    Returns
+    -------
+    int
+        0, 1 or 2.
+
+    Raises
+    ------
+    ValueError
+        For an unknown quantity (the message lists the allowed ones).
+    """
     if quantity not in QUANTITIES:
         raise ValueError(f"unknown quantity {quantity!r}; allowed: {', '.join(QUANTITIES)}")
     return QUANTITIES[quantity]
@@ -362,7 +379,7 @@ class FRCResult:
         -------
         ndarray, shape (n_outputs, 2, n_freqs), complex
         """
-        p = _check_quantity(quantity)
+        p = check_quantity(quantity)
         return self.response * (1j * self.omega) ** p
 
     def amplitude(self, quantity: str = "acceleration", points: Sequence[str] | str | None = None) -> np.ndarray:
@@ -378,7 +395,7 @@ class FRCResult:
         -------
         ndarray, shape (n_outputs, n_freqs), real
         """
-        p = _check_quantity(quantity)
+        p = check_quantity(quantity)
         rows = self._rows(points)
         X = self.response[rows]
         return np.sqrt((X.real**2 + X.imag**2).sum(axis=1)) * self.omega[None, :] ** p
