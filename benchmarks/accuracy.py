@@ -40,13 +40,13 @@ SPEED = 0.025
 REF_RTOL, REF_ATOL = 1e-10, 1e-13
 
 
-def _equations(spec: str):
-    from rollerbattery.model.system import System
-    from rollerbattery.model.transit_equations import TransitEquations
+def _prepared(spec: str):
+    """Parameters and the prepared transit (equations, sample times) of one design at v_T = 0.025."""
     from rollerbattery.parameters import Parameters
+    from rollerbattery.transit.prepare import prepare
 
     p = Parameters().with_absorbers(spec)
-    return p, TransitEquations(System(p, vehicle=True), SPEED)
+    return p, prepare(p, SPEED)
 
 
 def _metrics(eq, t: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -65,26 +65,20 @@ def _metrics(eq, t: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, float]:
     return mx, gamma
 
 
-def _sample_times(eq) -> np.ndarray:
-    from rollerbattery.parameters import Parameters
-    from rollerbattery.transit.simulate import simulate_transit
-
-    return simulate_transit(Parameters(), SPEED, absorbers="none").time
-
-
 def reference(spec: str) -> dict:
     """The tight reference of one design (cached): ``time``, ``max`` (15,), ``gamma``, ``nfev``, ``wall_s``."""
     from scipy.integrate import solve_ivp
 
     from rollerbattery.model.derive import cache_dir
 
-    p, eq = _equations(spec)
+    p, prep = _prepared(spec)
+    eq = prep.equations
     key = hashlib.sha256(f"{p.model_dump_json()}|{SPEED}|{REF_RTOL}|{REF_ATOL}|DOP853|piecewise".encode()).hexdigest()[:16]
     path = Path(cache_dir()) / "reference" / f"transit_{spec}_{key}.npz"
     if path.is_file():
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    t_out = _sample_times(eq)
+    t_out = prep.t_out
     g = eq.rhs()
     n = eq.system.n
     bp = np.asarray(eq.breakpoints)
@@ -232,7 +226,7 @@ def run(runs: int = 5, skip_numpy: bool = False) -> dict:
     X0 = np.zeros((1, 0))
     ours.evaluate(X0, threads=1)
 
-    _, eq = _equations("none")
+    eq = _prepared("none")[1].equations
     t_out = refs["none"]["time"]
     g = eq.rhs()
     ref = refs["none"]
@@ -255,10 +249,11 @@ def run(runs: int = 5, skip_numpy: bool = False) -> dict:
         t0 = time.perf_counter()
         ours.evaluate(X0, threads=1)
         times["ours"].append(time.perf_counter() - t0)
-        for label, method, rtol in (("rk45", "RK45", 1e-3), ("rk45_matched", "RK45", fig["baseline_compiled_matched_rtol"]),
-                                    ("dop853", "DOP853", 1e-3),
-                                    ("dop853_matched", "DOP853", fig["baseline_compiled_dop853_matched_rtol"])):
-            times[label].append(_solve_ivp_run(g, eq, t_out, method, rtol, 1e-3 * rtol if "matched" in label else 1e-6)[1])
+        r_rk, r_dp = fig["baseline_compiled_matched_rtol"], fig["baseline_compiled_dop853_matched_rtol"]
+        for label, method, rtol, atol in (("rk45", "RK45", 1e-3, 1e-6), ("rk45_matched", "RK45", r_rk, 1e-3 * r_rk),
+                                          ("dop853", "DOP853", 1e-3, 1e-6),
+                                          ("dop853_matched", "DOP853", r_dp, 1e-3 * r_dp)):
+            times[label].append(_solve_ivp_run(g, eq, t_out, method, rtol, atol)[1])
         if gn is not None:
             times["numpy"].append(_solve_ivp_run(gn, eq, t_out, "RK45", 1e-3, 1e-6)[1])
             r = fig["baseline_compiled_matched_rtol"]

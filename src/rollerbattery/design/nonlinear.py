@@ -478,11 +478,10 @@ class SearchSpace:
         list of str
             e.g. ``["zeta_A1 = 0.002 at the lower edge 0.002"]``; empty when the design is interior.
         """
-        b = self.bounds()
-        z = self.from_rows(self.row(absorbers))
+        row = self.row(absorbers)
         phys = self.physical_bounds()
         out = []
-        for n, v, zz, (lo, hi), (plo, phi) in zip(self.names, self.row(absorbers), z, b, phys):
+        for n, v, zz, (lo, hi), (plo, phi) in zip(self.names, row, self.from_rows(row), self.from_rows(phys.T).T, phys):
             w = hi - lo
             if zz - lo <= tol * w:
                 out.append(f"{n} = {v:.4g} at the lower edge {plo:.4g}")

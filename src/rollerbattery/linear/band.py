@@ -41,14 +41,7 @@ class FrequencyBandError(ValueError):
     requirement : str
         The allowed range, e.g. ``need 0 < F0 < F1``.
 
-    Attributes
-    ----------
-    parameter : str
-        The refused parameter (``band`` or ``n_freqs``).
-    value : object
-        Its value.
-    requirement : str
-        The allowed range, e.g. ``need 0 < F0 < F1``.
+    The three parameters are kept as attributes of the same names.
     """
 
     def __init__(self, parameter: str, value, requirement: str) -> None:
