@@ -102,3 +102,27 @@ def test_kernels_unpack_the_contracts_in_field_order():
                 assert names == fields[value.id][:k], f"{path.name}:{node.lineno}"
                 unpacked.append(value.id)
     assert unpacked.count("data") >= 2 and unpacked.count("work") >= 1  # accel_given_h, transit_points
+
+
+HOT_KERNELS = ("accel_given_h", "transit_accel", "transit_points_into", "battery_eval", "vehicle_eval", "battery_points",
+               "_cholesky_solve", "_cholesky_substitute")
+HOT_STEPS = ("_remainder", "_to_phys", "_phi_tables", "_grip_forcing", "_dense_output", "_dense_accel", "_member_metrics",
+             "_step", "_dense_state")
+
+
+def test_the_hot_path_is_compiled_without_reference_counting():
+    """The kernels that run at every evaluation or sample are compiled with ``_nrt=False``.
+
+    With numba's reference counting, each array argument of a call is an atomic increment and decrement
+    (and a cache line shared by the threads of a batch); docs/benchmarks.md gives what removing them saved.
+    """
+    from rollerbattery.model.derive import generated
+    from rollerbattery.model.grip import separation
+    from rollerbattery.transit.integrator import compiled
+
+    gen, integ = generated(None), compiled(None)
+    for mod, names in ((gen, HOT_KERNELS), (integ, HOT_STEPS)):
+        for name in names:
+            assert getattr(mod, name).targetoptions.get("_nrt") is False, name
+    assert separation.targetoptions.get("_nrt") is False
+    assert gen.transit_points.targetoptions.get("_nrt", True) is not False  # allocates its scratch

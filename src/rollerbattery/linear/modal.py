@@ -86,8 +86,11 @@ class ModalResult:
         return len(self.f)
 
     def group_shares(self) -> dict[str, np.ndarray]:
-        """Kinetic-energy share of each coordinate group (theta_A, theta_B, theta_C, cable, beam, absorbers)."""
-        groups = np.array([dof_group(d) for d in self.dofs])
+        """Kinetic-energy share of each coordinate group (theta_A, theta_B, theta_C, cable, beam, absorbers).
+
+        A battery's balancer rotations are grouped by its tree (:func:`~rollerbattery.model.system.dof_group`).
+        """
+        groups = np.array([dof_group(d, self.linear.tree) for d in self.dofs])
         return {g: self.energy_shares[groups == g].sum(axis=0) for g in DOF_GROUPS if np.any(groups == g)}
 
     def dominant(self) -> list[str]:

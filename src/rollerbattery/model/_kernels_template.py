@@ -6,6 +6,11 @@ and ``vehicle_energy`` are defined, so that numba can cache the compiled kernels
 All kernels take ``data``, a :class:`rollerbattery.model.contracts.TransitData` built by
 :class:`rollerbattery.model.transit_equations.TransitEquations`; the accelerations also take ``work``,
 a :class:`~rollerbattery.model.contracts.TransitWork` from :func:`make_work`.
+
+The kernels of the integration's hot path allocate nothing and are compiled with ``_nrt=False``, without
+numba's reference counting: an array argument otherwise costs an atomic increment and decrement per call
+(and, shared by the threads of a batch, a cache line moved between cores). Such a kernel fails to compile
+if it allocates; one that must allocate (:func:`transit_points`) wraps one that does not.
 """
 # ruff: noqa: F821  (element functions and N_ROLLERS are globals of the generated module)
 import numba
@@ -18,7 +23,7 @@ from rollerbattery.model.system import gather
 _K = BATTERY_PARAMS.index("K")  # the contact stiffness in the battery's parameter vector
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _vehicle_inputs(t, seg, q, qd, node_x, node_dof, iu, iw, speed, uv, uvd, w, wd):
     """Vehicle element's local coordinates (uv, uvd) and inputs N_a, N_b (w, wd) on cable element seg.
 
@@ -54,7 +59,7 @@ def make_work(n, nu, nb):
                        np.zeros(1, dtype=np.int64))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _open_contacts(qdd, data, work):
     """Unilateral contact: add to q'' what the rollers off the rope change (after :func:`accel_given_h`).
 
@@ -141,7 +146,7 @@ def contact_energy(t, q, lifted, data, work, out):
     out[1] = dL
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def transit_accel(t, seg, q, qd, qdd, data, work):
     """q'' at time t on cable element seg (grip separations from Eqs. 1-2; open contacts of a unilateral one)."""
     separation(t, data.grip_coefficients, data.arrival, work.h, work.hd, work.hdd)
@@ -150,7 +155,7 @@ def transit_accel(t, seg, q, qd, qdd, data, work):
         _open_contacts(qdd, data, work)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def accel_given_h(t, seg, q, qd, qdd, data, work):
     """q'' with the grip separations already in ``work.h``, ``work.hd``, ``work.hdd``.
 
@@ -225,20 +230,34 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
 
 @numba.njit(cache=True)
 def transit_points(t, q, qd, qdd, out, data):
-    """Positions, velocities, accelerations of the battery's named points at time t, out (n_points, 3, 2).
+    """Positions, velocities, accelerations of the battery's named points at time t, out (n_points, 3, 2)."""
+    nu = data.A_idx.shape[0]
+    transit_points_into(t, q, qd, qdd, out, data, np.empty((3, N_ROLLERS)), np.empty((3, nu)))
+
+
+@numba.njit(cache=True, _nrt=False)
+def transit_points_into(t, q, qd, qdd, out, data, hs, us):
+    """:func:`transit_points` with scratch arrays: ``hs`` (3, n_rollers) for h, h', h'', ``us`` (3, n_u) for u, u', u''.
 
     ``data`` is unpacked once, as in :func:`accel_given_h` (this kernel runs at every sample).
     """
     (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof, i_u, i_w, speed, grip_coefficients, arrival,
      K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data[:26]
-    h = np.empty(N_ROLLERS)
-    hd = np.empty(N_ROLLERS)
-    hdd = np.empty(N_ROLLERS)
-    separation(t, grip_coefficients, arrival, h, hd, hdd)
-    u = gather(A_idx, A_coef, A_cnt, q)
-    ud = gather(A_idx, A_coef, A_cnt, qd)
-    udd = gather(A_idx, A_coef, A_cnt, qdd)
-    battery_points(u, ud, h, hd, hdd, p_battery, udd, out)
+    separation(t, grip_coefficients, arrival, hs[0], hs[1], hs[2])
+    for k in range(A_idx.shape[0]):
+        s = 0.0
+        sd = 0.0
+        sdd = 0.0
+        for m in range(A_cnt[k]):
+            c = A_coef[k, m]
+            j = A_idx[k, m]
+            s += c * q[j]
+            sd += c * qd[j]
+            sdd += c * qdd[j]
+        us[0, k] = s
+        us[1, k] = sd
+        us[2, k] = sdd
+    battery_points(us[0], us[1], hs[0], hs[1], hs[2], p_battery, us[2], out)
 
 
 @numba.njit(cache=True)
@@ -278,7 +297,7 @@ def transit_energy(t, seg, q, qd, out, data):
     out[2] = Pb + Pv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _cholesky_solve(A, b):
     """Solve A x = b in place (x in b) for symmetric positive definite A (A is overwritten)."""
     n = A.shape[0]
@@ -296,7 +315,7 @@ def _cholesky_solve(A, b):
     _cholesky_substitute(A, b)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _cholesky_substitute(L, b):
     """Solve L L^T x = b in place (x in b), L the lower triangle that :func:`_cholesky_solve` leaves."""
     n = L.shape[0]

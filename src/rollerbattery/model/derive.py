@@ -35,7 +35,7 @@ from . import elements as _elements
 if TYPE_CHECKING:  # sympy is imported where the derivation runs: loading a cached model never needs it
     import sympy as sp
 
-GENERATOR_VERSION = "4"
+GENERATOR_VERSION = "5"
 
 
 # -- symbolic derivation -----------------------------------------------------------------------
@@ -189,7 +189,9 @@ def _generate_element(el: _elements.Element) -> str:
 
     def head(fn: str, extra: str = "") -> None:
         L.append("")
-        L.append("@numba.njit(cache=True, fastmath=False)")
+        # _nrt=False: the element functions only read and write the arrays they are given, so they are compiled
+        # without reference counting (an atomic increment and decrement per array argument at every call)
+        L.append("@numba.njit(cache=True, fastmath=False, _nrt=False)")
         L.append(f"def {el.name}_{fn}({args}{extra}):")
         _unpack(L, el.coords, "u")
         _unpack(L, el.rates, "ud")
@@ -273,6 +275,9 @@ def _source_hash() -> str:
     h.update(inspect.getsource(_contracts).encode())  # the kernels' argument types
     h.update(inspect.getsource(sys.modules[__name__]).encode())
     h.update(_kernels_template().encode())
+    # the kernels call grip.separation and system.gather: numba's cache of this module does not see their changes
+    for dep in ("grip.py", "system.py"):
+        h.update((Path(__file__).parent / dep).read_bytes())
     h.update(importlib.metadata.version("sympy").encode())
     h.update(GENERATOR_VERSION.encode())
     return h.hexdigest()[:16]

@@ -102,7 +102,7 @@ class GripLaw:
         return out[:, 0], out[:, 1], out[:, 2]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _profile(tau, c):
     """(h, h', h'') of one roller at time tau after the grip's arrival."""
     hmin, hmax, lc, lc2, lc1, v, s0, tau1, tau3, tauf = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
@@ -133,7 +133,7 @@ def _profile(tau, c):
     return N / den, dN * v / den, d2N * v * v / den
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)  # no allocation: compiled without reference counting (hot path)
 def separation(t, c, arrival, h, hd, hdd):
     """Fill h, h', h'' (shape (n_rollers,)) at time t; ``c`` from :meth:`GripLaw.coefficients`."""
     for i in range(arrival.shape[0]):

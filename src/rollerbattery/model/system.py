@@ -15,6 +15,7 @@ K_lin are the cable and beam quadratic energies, and D is the diagonal structura
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -81,6 +82,9 @@ class LinearSystem:
         The output points: rollers, then hinges (the paper's fifteen :data:`POINTS`).
     rollers : tuple of str
         P1..Pn.
+    tree : BatteryTree or None
+        The battery, which groups its balancer rotations (:func:`dof_group`); None for the paper's stages
+        or a structure without balancers.
     """
 
     M: np.ndarray
@@ -91,6 +95,7 @@ class LinearSystem:
     point_jacobians: dict[str, np.ndarray] = field(repr=False)
     points: tuple[str, ...] = POINTS
     rollers: tuple[str, ...] = POINTS[:8]
+    tree: Any = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -239,7 +244,7 @@ class System:
         names = self._gen.BATTERY_POINTS
         J = {name: J0u[k] @ A for k, name in enumerate(names)}
         return LinearSystem(M=M, C=C, K=K, dofs=self.dofs, B_h=B_h, point_jacobians=J, points=self.points,
-                            rollers=self.rollers)
+                            rollers=self.rollers, tree=self.tree)
 
     # -- nonlinear equations ---------------------------------------------------------------------
     def mass_and_force(self, q: np.ndarray, qd: np.ndarray, h: np.ndarray | None = None,

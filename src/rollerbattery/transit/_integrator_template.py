@@ -42,7 +42,7 @@ from rollerbattery.model.contracts import TransitData
 from rollerbattery.model.grip import separation
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _f(t, seg, y, k, n, data, work):
     for i in range(n):
         k[i] = y[n + i]
@@ -69,7 +69,7 @@ def _clip_step(t, h, t_b, h_max):
     return h, False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _error_norm(e, y, ynew, rtol, atol, ymax):
     """RMS of e_i / (atol_i + rtol max(|y_i|, |ynew_i|)), and whether ynew is finite and within ymax."""
     m = y.shape[0]
@@ -109,11 +109,13 @@ def sample_points(t_out, y_out, a_out, data, n_points, pts_out):
     m = y_out.shape[1]
     n = m // 2
     buf = np.empty((n_points, 3, 2))
+    hs = np.empty((3, N_ROLLERS))
+    us = np.empty((3, data.A_idx.shape[0]))
     for j in range(t_out.shape[0]):
         if not (y_out[j, 0] == y_out[j, 0]):
             pts_out[j] = np.nan
             continue
-        transit_points(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data)
+        transit_points_into(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data, hs, us)
         pts_out[j] = buf
 
 
@@ -261,7 +263,7 @@ def _phis(z):
     return e, p1, p2, p3, p4
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _phi_tables(lam, h, ph, ph2):
     """ph[j, k] = phi_j(lam_k h) and ph2[j, k] = phi_j(lam_k h / 2), j = 0..4 (phi_0 = exp)."""
     for k in range(lam.shape[0]):
@@ -270,7 +272,7 @@ def _phi_tables(lam, h, ph, ph2):
         ph[0, k], ph[1, k], ph[2, k], ph[3, k], ph[4, k] = _phis(2.0 * zh)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _to_modal(Wr, Wi, y, z):
     """Modal coordinates z = W y."""
     m = y.shape[0]
@@ -283,7 +285,7 @@ def _to_modal(Wr, Wi, y, z):
         z[k] = complex(sr, si)
 
 
-@numba.njit(cache=True, fastmath={"contract", "reassoc"})
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
 def _to_phys(z, VrT, ViT, wgt, y):
     """y = sum_k wgt_k Re(V_k z_k) (conjugate pairs counted once with weight 2); V stored transposed."""
     m = VrT.shape[1]
@@ -297,7 +299,7 @@ def _to_phys(z, VrT, ViT, wgt, y):
             y[i] += VrT[k, i] * a - ViT[k, i] * b
 
 
-@numba.njit(cache=True, fastmath={"contract", "reassoc"})
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
 def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out):
     """Modal remainder N = W[:, n:] (q'' - J y - G_h h(t)) of the splitting y' = A y + G_h h + N.
 
@@ -327,7 +329,7 @@ def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out):
         out[k] = complex(sr, si)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _grip_cubic(t_a, t_b, gcoef, garr, hc, tmp):
     """The grip separations on one breakpoint interval as one cubic per roller, expanded at tq1.
 
@@ -344,7 +346,7 @@ def _grip_cubic(t_a, t_b, gcoef, garr, hc, tmp):
     return tq1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _grip_taylor(dq, hc, hk):
     """Taylor coefficients hk[d] = h^(d)(t), d = 0..3, of the interval's cubic at t = tq1 + dq."""
     for i in range(N_ROLLERS):
@@ -354,7 +356,7 @@ def _grip_taylor(dq, hc, hk):
         hk[3, i] = hc[3, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2):
     """Exact modal response to the grip forcing over a step and a half step, from rest.
 
@@ -376,21 +378,21 @@ def _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2):
                                                                           + h * ph[4, k] * ck[3, k])))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _half_step(z, Fh2, ph2, N, h, out):
     """Stages a and b of ETDRK4 (Cox-Matthews): z(h/2) from z with the remainder N held constant."""
     for k in range(z.shape[0]):
         out[k] = ph2[0, k] * z[k] + Fh2[k] + 0.5 * h * ph2[1, k] * N[k]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _stage_c(za, Fh, Fh2, ph2, Nu, Nb, h, out):
     """Stage c of ETDRK4: a half step from stage a with the remainder 2 N(b) - N(t)."""
     for k in range(za.shape[0]):
         out[k] = ph2[0, k] * za[k] + (Fh[k] - ph2[0, k] * Fh2[k]) + 0.5 * h * ph2[1, k] * (2.0 * Nb[k] - Nu[k])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz):
     """The 4th-order solution z4 and its difference dz to the embedded ETD2 solution (modal)."""
     for k in range(z.shape[0]):
@@ -403,7 +405,7 @@ def _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz):
         dz[k] = z4[k] - z2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _step(t, h, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, ViT, wgt, Wr, Wi, J, Gh, data, work,
           acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew):
     """One ETDRK4 step of size h from (t, z) with the remainder Nu at t (the phi tables of h in ph, ph2).
@@ -427,7 +429,7 @@ def _step(t, h, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, 
     _to_phys(dz, VrT, ViT, wgt, yt)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _contact_switch(g, lifted):
     """min_i sigma_i g_i, sigma_i = +1 for a closed contact and -1 for an open one: < 0 once a contact switches."""
     phi = np.inf
@@ -438,25 +440,56 @@ def _contact_switch(g, lifted):
     return phi
 
 
+@numba.njit(cache=True, _nrt=False)
+def _dense_coefficients(h, ck, Nu, Na, Nb, Nc, bk):
+    """The dense output's modal coefficients of one step of size h, ``bk`` (4, p): b_1 .. b_4 of :func:`_dense_mode`.
+
+    The forcing of mode k over the step is the grip's cubic, sum_d ck[d] s^d / d!, plus the quadratic through the
+    remainder's stage values (t; t + h/2 as the mean of stages a and b; t + h), Nu + c1 s/h + c2 (s/h)^2; with
+    s^d / d! collected, b_1 = ck0 + Nu, b_2 = ck1 + c1/h, b_3 = ck2 + 2 c2/h^2, b_4 = ck3.
+    """
+    for k in range(Nu.shape[0]):
+        mid = 0.5 * (Na[k] + Nb[k])
+        c1 = -3.0 * Nu[k] + 4.0 * mid - Nc[k]
+        c2 = 2.0 * Nu[k] - 4.0 * mid + 2.0 * Nc[k]
+        bk[0, k] = ck[0, k] + Nu[k]
+        bk[1, k] = ck[1, k] + c1 / h
+        bk[2, k] = ck[2, k] + 2.0 * c2 / (h * h)
+        bk[3, k] = ck[3, k]
+
+
 @numba.njit(cache=True, inline="always")
-def _dense_mode(k, tau, sig, e, p1, p2, p3, p4, z, ck, Nu, Na, Nb, Nc):
-    """Modal coordinate k at t + tau of the dense output: the exact response to the grip forcing and to the
-    step's quadratic interpolant of the remainder (e = exp(lam_k tau), p1..p4 = phi_1..4(lam_k tau))."""
-    mid = 0.5 * (Na[k] + Nb[k])
-    c1 = -3.0 * Nu[k] + 4.0 * mid - Nc[k]
-    c2 = 2.0 * Nu[k] - 4.0 * mid + 2.0 * Nc[k]
-    frc = tau * (p1 * ck[0, k] + tau * (p2 * ck[1, k] + tau * (p3 * ck[2, k] + tau * p4 * ck[3, k])))
-    return e * z[k] + frc + tau * (p1 * Nu[k] + sig * p2 * c1 + 2.0 * sig * sig * p3 * c2)
+def _dense_mode(k, tau, lam_k, ilam_k, e, z, bk):
+    """Modal coordinate k at t + tau of the dense output, e = exp(lam_k tau): the exact solution of
+    z' = lam_k z + sum_j b_j s^(j-1) / (j-1)!, that is e z_k + sum_j tau^j phi_j(lam_k tau) b_j (j = 1..4).
+
+    tau^j phi_j = (tau^(j-1) phi_(j-1) - tau^(j-1) / (j-1)!) / lam_k from tau phi_1 = (e - 1) / lam_k; near
+    lam_k tau = 0 (|lam_k tau| < 0.5), where that recurrence cancels, phi_j comes from :func:`_phis`' series.
+    """
+    zk = lam_k * tau
+    if zk.real * zk.real + zk.imag * zk.imag < 0.25:
+        _, p1, p2, p3, p4 = _phis(zk)
+        t2 = tau * tau
+        P1 = tau * p1
+        P2 = t2 * p2
+        P3 = t2 * tau * p3
+        P4 = t2 * t2 * p4
+    else:
+        P1 = (e - 1.0) * ilam_k
+        P2 = (P1 - tau) * ilam_k
+        P3 = (P2 - 0.5 * tau * tau) * ilam_k
+        P4 = (P3 - tau * tau * tau / 6.0) * ilam_k
+    return e * z[k] + P1 * bk[0, k] + P2 * bk[1, k] + P3 * bk[2, k] + P4 * bk[3, k]
 
 
-@numba.njit(cache=True)
-def _dense_state(tau, h, lam, z, ck, Nu, Na, Nb, Nc, zs, VrT, ViT, wgt, yt):
+@numba.njit(cache=True, _nrt=False)
+def _dense_state(tau, lam, ilam, z, bk, zs, VrT, ViT, wgt, yt):
     """The state at t + tau inside an accepted step by the dense output's interpolant (:func:`_dense_mode`, as
-    :func:`_dense_output`, with the exponentials evaluated directly), into ``yt``."""
-    sig = tau / h
+    :func:`_dense_output`, with the exponentials evaluated directly), into ``yt``; ``bk`` from
+    :func:`_dense_coefficients`."""
     for k in range(lam.shape[0]):
-        e, p1, p2, p3, p4 = _phis(lam[k] * tau)
-        zs[k] = _dense_mode(k, tau, sig, e, p1, p2, p3, p4, z, ck, Nu, Na, Nb, Nc)
+        e = _phis(lam[k] * tau)[0]
+        zs[k] = _dense_mode(k, tau, lam[k], ilam[k], e, z, bk)
     _to_phys(zs, VrT, ViT, wgt, yt)
 
 
@@ -470,7 +503,7 @@ def _contact_start(t, y, n, data, work, g):
     return _contact_switch(g, work.lifted)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
 def _dense_accel(sig, ru, ra, rb, rc, J, Gh, y, hv, a):
     """q'' = J y + G_h h + r at a sample, r the step's quadratic interpolant of the physical remainder."""
     m = y.shape[0]
@@ -484,21 +517,24 @@ def _dense_accel(sig, ru, ra, rb, rc, J, Gh, y, hv, a):
         a[i] = s_
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
 def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr, z, ck, Nu, Na, Nb,
-                  Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3):
+                  Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk):
     """Write the samples t_out[j_out:] inside the accepted step [t, t + h]; returns the next sample index.
 
     The modal state at t + tau is the exact solution of z' = lam z + forcing + N(s), N the step's
     quadratic interpolant of the remainder through its stage values (t; t + h/2 as the mean of stages
     a and b; t + h); exp(lam tau) is updated from one sample to the next by exp(lam d), recomputed when
-    the spacing d changes. The accelerations come from the same interpolant (:func:`_dense_accel`).
-    ``hv1``, ``hv2``, ``hv3`` (8,) are scratch for the grip separations.
+    the spacing d changes by more than the rounding of the sample times. The accelerations come from the same interpolant (:func:`_dense_accel`).
+    ``hv1``, ``hv2``, ``hv3`` (8,) are scratch for the grip separations, ``bk`` (4, p) for
+    :func:`_dense_coefficients`.
     """
     n_out = t_out.shape[0]
     p = lam.shape[0]
     tau_prev = -1.0
     d_prev = -1.0
+    if j_out < n_out and t_out[j_out] <= t + h:
+        _dense_coefficients(h, ck, Nu, Na, Nb, Nc, bk)
     while j_out < n_out and t_out[j_out] <= t + h:
         tau = t_out[j_out] - t
         if tau_prev < 0.0:
@@ -506,7 +542,9 @@ def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J,
                 es[k] = np.exp(lam[k] * tau)
         else:
             d = tau - tau_prev
-            if d != d_prev:
+            # a new exp(lam d) only when the spacing changes by more than the sample times' own rounding (a few
+            # ulps of t: the linspace of the samples has spacings that differ in their last bits)
+            if abs(d - d_prev) > 1e-13 * (1.0 + abs(t_out[j_out])):
                 for k in range(p):
                     ed[k] = np.exp(lam[k] * d)
                 d_prev = d
@@ -515,17 +553,7 @@ def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J,
         tau_prev = tau
         sig = tau / h
         for k in range(p):
-            zk = lam[k] * tau
-            e = es[k]
-            if zk.real * zk.real + zk.imag * zk.imag < 0.25:
-                _, p1, p2, p3, p4 = _phis(zk)
-            else:
-                iz = ilam[k] * (1.0 / tau)
-                p1 = (e - 1.0) * iz
-                p2 = (p1 - 1.0) * iz
-                p3 = (p2 - 0.5) * iz
-                p4 = (p3 - 1.0 / 6.0) * iz
-            zs[k] = _dense_mode(k, tau, sig, e, p1, p2, p3, p4, z, ck, Nu, Na, Nb, Nc)
+            zs[k] = _dense_mode(k, tau, lam[k], ilam[k], es[k], z, bk)
         _to_phys(zs, VrT, ViT, wgt, yt)
         for i in range(yt.shape[0]):
             y_out[j_out, i] = yt[i]
@@ -601,6 +629,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
     ph = np.empty((5, p), dtype=np.complex128)  # phi_0..4(lam h)
     ph2 = np.empty((5, p), dtype=np.complex128)  # phi_0..4(lam h / 2)
     ck = np.empty((4, p), dtype=np.complex128)
+    bk = np.empty((4, p), dtype=np.complex128)  # the dense output's coefficients of a step
     hc = np.empty((4, N_ROLLERS))
     hk = np.empty((4, N_ROLLERS))
     hv1 = np.empty(N_ROLLERS)
@@ -695,11 +724,12 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                 while j_out + n_in < n_out and t_out[j_out + n_in] < t + h:
                     n_in += 1
                 tau_sw = -1.0
+                _dense_coefficients(h, ck, Nu, Na, Nb, Nc, bk)
                 for q in range(3 + n_in):
                     tau = 0.25 * (q + 1) * h if q < 3 else t_out[j_out + q - 3] - t
                     if not (tau > 0.0) or (tau_sw > 0.0 and tau >= tau_sw):
                         continue
-                    _dense_state(tau, h, lam, z, ck, Nu, Na, Nb, Nc, zs, VrT, ViT, wgt, y_chk)
+                    _dense_state(tau, lam, ilam, z, bk, zs, VrT, ViT, wgt, y_chk)
                     contact_force(t + tau, y_chk[:n], data, work, g_chk)
                     if _contact_switch(g_chk, lifted) < 0.0:
                         tau_sw = tau
@@ -758,7 +788,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                     err, finite = _error_norm(yt, y, ynew, rtol, atol, ymax)
             if err <= 1.0:
                 j_out = _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr,
-                                      z, ck, Nu, Na, Nb, Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3)
+                                      z, ck, Nu, Na, Nb, Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk)
                 fac = _grow(err, err_old)
                 err_old = max(err, 1e-4)
                 t = t + h
@@ -824,28 +854,27 @@ def sample_forces(y_out, data, out):
         out[j] = buf
 
 
-@numba.njit(cache=True)
-def _member_metrics(t_out, y_out, a_out, data, n_points, idx15, gamma_mask, mean, mx, contact, margin):
-    """Mean(|a|), Max(|a|) of the output points, Gamma, and each roller's smallest contact margin."""
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
+def _member_metrics(t_out, y_out, a_out, data, idx15, gamma_mask, mean, mx, contact, margin, buf, hs, us, prev, integ):
+    """Mean(|a|), Max(|a|) of the output points, Gamma, and each roller's smallest contact margin.
+
+    Scratch: ``buf`` (n_points, 3, 2), ``hs`` (3, n_rollers), ``us`` (3, n_u), ``prev`` and ``integ`` (15,).
+    """
     m = y_out.shape[1]
     n = m // 2
-    buf = np.empty((n_points, 3, 2))
     npo = idx15.shape[0]
-    prev = np.zeros(npo)
-    integ = np.zeros(npo)
     point, node_dof, y0, static, sgn, K = contact
     nr = point.shape[0]
-    h = np.empty(N_ROLLERS)
-    hd = np.empty(N_ROLLERS)
-    hdd = np.empty(N_ROLLERS)
+    h = hs[0]
     for i in range(nr):
         margin[i] = np.inf
     for k in range(npo):
         mx[k] = 0.0
+        prev[k] = 0.0
+        integ[k] = 0.0
     for j in range(t_out.shape[0]):
-        transit_points(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data)
-        if nr:
-            separation(t_out[j], data.grip_coefficients, data.arrival, h, hd, hdd)
+        transit_points_into(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data, hs, us)
+        if nr:  # h of transit_points_into, at t_out[j]
             for i in range(nr):
                 e = buf[point[i], 0, 1] - y0[i] - y_out[j, node_dof[i]] - sgn * h[i]
                 r = (static[i] - sgn * K * e) / static[i]
@@ -889,7 +918,10 @@ def etd4_member(pb, t_end, intervals, control, t_out, data, ops, n_points, idx15
     y0 = np.zeros(m)
     st, t, nf, na, nr = etd4(y0, 0.0, t_end, intervals, control, t_out, y_out, a_out, di, work, ops)
     if st == 0:
-        g = _member_metrics(t_out, y_out, a_out, di, n_points, idx15, gamma_mask, mean, mx, contact, margin)
+        npo = idx15.shape[0]
+        g = _member_metrics(t_out, y_out, a_out, di, idx15, gamma_mask, mean, mx, contact, margin,
+                            np.empty((n_points, 3, 2)), np.empty((3, N_ROLLERS)), np.empty((3, data.A_idx.shape[0])),
+                            np.empty(npo), np.empty(npo))
     else:
         g = np.nan
         for k in range(idx15.shape[0]):
