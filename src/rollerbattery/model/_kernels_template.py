@@ -237,7 +237,8 @@ def transit_points(t, q, qd, qdd, out, data):
 
 @numba.njit(cache=True, _nrt=False)
 def transit_points_into(t, q, qd, qdd, out, data, hs, us):
-    """:func:`transit_points` with scratch arrays: ``hs`` (3, n_rollers) for h, h', h'', ``us`` (3, n_u) for u, u', u''.
+    """:func:`transit_points` with scratch arrays: ``hs`` (3, n_rollers) for h, h', h'' and ``us`` (3, n_u) for
+    u, u', u''.
 
     ``data`` is unpacked once, as in :func:`accel_given_h` (this kernel runs at every sample).
     """

@@ -525,7 +525,8 @@ def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J,
     The modal state at t + tau is the exact solution of z' = lam z + forcing + N(s), N the step's
     quadratic interpolant of the remainder through its stage values (t; t + h/2 as the mean of stages
     a and b; t + h); exp(lam tau) is updated from one sample to the next by exp(lam d), recomputed when
-    the spacing d changes by more than the rounding of the sample times. The accelerations come from the same interpolant (:func:`_dense_accel`).
+    the spacing d changes by more than the rounding of the sample times. The accelerations come from the
+    same interpolant (:func:`_dense_accel`).
     ``hv1``, ``hv2``, ``hv3`` (8,) are scratch for the grip separations, ``bk`` (4, p) for
     :func:`_dense_coefficients`.
     """
