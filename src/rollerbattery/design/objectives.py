@@ -246,6 +246,25 @@ def absorber_masses(params: Parameters, absorbers: Sequence[str], masses=None) -
                      else TABLE2_MASSES[a] for a in absorbers])
 
 
+
+def _spring_and_damper(f, zeta, masses) -> tuple[np.ndarray, np.ndarray]:
+    """Spring k = (2 pi f)^2 m and damper d = 4 pi zeta f m of absorbers of mass m tuned to (f, zeta).
+
+    Parameters
+    ----------
+    f, zeta : array_like, shape (..., n_absorbers)
+        Tuning frequencies (cycles per unit time) and damping ratios (fractions); any leading batch shape.
+    masses : array_like, shape (n_absorbers,)
+        Absorber masses.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        k and d, of the shape of ``f``.
+    """
+    f = np.asarray(f, dtype=float)
+    return (2 * np.pi * f) ** 2 * masses, 4 * np.pi * np.asarray(zeta, dtype=float) * f * masses
+
 class LinearAbsorberProblem:
     """Objective of the paper's linear absorber design stage as a fast function of the tuning.
 
@@ -487,7 +506,7 @@ class LinearAbsorberProblem:
         (ndarray, ndarray)
         """
         f, z = self._split(x)
-        return (2 * np.pi * f) ** 2 * self.masses, 4 * np.pi * z * f * self.masses
+        return _spring_and_damper(f, z, self.masses)
 
     def linear_system(self, x) -> LinearSystem:
         """The controlled linearization for the tuning x (M, C(x), K(x)).
@@ -633,8 +652,7 @@ class LinearAbsorberProblem:
         ok = np.all(np.isfinite(X), axis=1) & np.all(f > 0, axis=1) & np.all(z >= 0, axis=1)
         out = np.full(len(X), math.inf)
         if ok.any():
-            k = (2 * np.pi * f[ok]) ** 2 * self.masses
-            d = 4 * np.pi * z[ok] * f[ok] * self.masses
+            k, d = _spring_and_damper(f[ok], z[ok], self.masses)
             amp = np.empty((int(ok.sum()), self._Y0.shape[1] // 2, len(self.freqs)))
             woodbury_amplitudes(k, d, self._S, self._u, self._Y0, self._YE, self._iomega, self._wp, amp)
             if self.kind == "area":

@@ -68,7 +68,7 @@ from scipy.optimize import brentq
 
 from ..battery import BatteryTree
 
-__all__ = ["ARMS", "MAX_DEVIATION", "SHARE_TOL", "StaticResult", "static_loads", "loads_for_shares",
+__all__ = ["ARMS", "MAX_DEVIATION", "SHARE_TOL", "StaticResult", "static_loads", "roller_loads", "loads_for_shares",
            "equilibrium_residuals", "check_equilibrium"]
 
 ARMS = ("deformed", "reference")
@@ -550,6 +550,17 @@ def static_loads(tree: BatteryTree, tension: float, deviation: float | None = No
         raise RuntimeError(f"the share iteration did not converge in {MAX_ITERATIONS} iterations "
                            f"(last change {change:.3g}); deviation = {alpha!r}")
     return _assemble(topo, t, alpha, _deviations(shares, alpha), arms, iterations, rel)
+
+
+def roller_loads(params) -> np.ndarray:
+    """Static load of every roller, P1..Pn, of a parameter set (nondimensional force), shape (n_rollers,).
+
+    Parameters
+    ----------
+    params : Parameters
+        the battery ``params.tree`` with its deviation, and the rope tension ``params.cable.tension``
+    """
+    return np.asarray(static_loads(params.tree, params.cable.tension).loads, dtype=float)
 
 
 def loads_for_shares(tree: BatteryTree, tension: float, deviation: float, shares: Any, *,

@@ -159,9 +159,9 @@ class TransitEquations:
         tree = self.system.tree
         if not self.unilateral:
             return np.zeros(len(tree.roller_names))
-        from .statics import static_loads
+        from .statics import roller_loads
 
-        F0 = np.asarray(static_loads(tree, self.system.params.cable.tension).loads, dtype=float)
+        F0 = roller_loads(self.system.params)
         bad = [f"{r} ({f:.6g})" for r, f in zip(tree.roller_names, F0) if not f > 0]
         if bad:
             raise ValueError(f"transit.contact = 'unilateral' needs a positive static load on every roller; "

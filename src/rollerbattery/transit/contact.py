@@ -125,9 +125,9 @@ def static_roller_loads(params) -> np.ndarray:
     params : Parameters
         the rope tension ``cable.tension`` and the battery's ``deviation`` (``params.tree``)
     """
-    from ..model.statics import static_loads
+    from ..model.statics import roller_loads
 
-    return np.asarray(static_loads(params.tree, params.cable.tension).loads, dtype=float)
+    return roller_loads(params)
 
 
 def contact_stretch(system, q: np.ndarray, h: np.ndarray, roller_e2: np.ndarray | None = None) -> np.ndarray:
