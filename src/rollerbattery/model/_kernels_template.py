@@ -65,9 +65,9 @@ def _open_contacts(qdd, data, work):
 
     An open contact's energy is s F0 e - F0^2 / (2 K) in place of 1/2 K e^2 (docs/model.md, "Unilateral
     contact"): the element's f gains df = (s F0 - K e) de/du, the generalized forces -A^T df, and q'' the
-    solution of M dq'' = -A^T df with the factors that :func:`accel_given_h` left (the battery block's
-    Cholesky factor in ``work.Mb``, the cable block's inverse). Nothing is evaluated while every roller presses,
-    so q'' is then the bilateral one bit for bit.
+    solution of M dq'' = -A^T df with the factors that :func:`accel_given_h` left (:func:`_solve_mass`: the
+    battery block's Cholesky factor in ``work.Mb``, the cable block's inverse). Nothing is evaluated while
+    every roller presses, so q'' is then the bilateral one bit for bit.
     """
     lifted = work.lifted
     n_open = 0
@@ -92,17 +92,7 @@ def _open_contacts(qdd, data, work):
         if df != 0.0:
             for m in range(A_cnt[a]):
                 F[A_idx[a, m]] -= A_coef[a, m] * df
-    bset, cset, Minv_c = data.bset, data.cset, data.Minv_c
-    for i in range(bset.shape[0]):
-        x[i] = F[bset[i]]
-    _cholesky_substitute(work.Mb, x)
-    for i in range(bset.shape[0]):
-        qdd[bset[i]] += x[i]
-    for i in range(cset.shape[0]):
-        s = 0.0
-        for j in range(cset.shape[0]):
-            s += Minv_c[i, j] * F[cset[j]]
-        qdd[cset[i]] += s
+    _solve_mass(F, data.bset, data.cset, work.Mb, data.Minv_c, x, qdd, True)
 
 
 @numba.njit(cache=True)
@@ -215,17 +205,8 @@ def accel_given_h(t, seg, q, qd, qdd, data, work):
                     jb = bl_idx[kb, mb]
                     if jb <= ja:
                         Mb[ja, jb] += ca * bl_coef[kb, mb]
-    for i in range(nb):
-        x[i] = F[bset[i]]
-    _cholesky_solve(Mb, x)
-    for i in range(nb):
-        qdd[bset[i]] = x[i]
-    nc = cset.shape[0]
-    for i in range(nc):
-        s = 0.0
-        for j in range(nc):
-            s += Minv_c[i, j] * F[cset[j]]
-        qdd[cset[i]] = s
+    _cholesky_factor(Mb)
+    _solve_mass(F, bset, cset, Mb, Minv_c, x, qdd, False)
 
 
 @numba.njit(cache=True)
@@ -299,8 +280,8 @@ def transit_energy(t, seg, q, qd, out, data):
 
 
 @numba.njit(cache=True, _nrt=False)
-def _cholesky_solve(A, b):
-    """Solve A x = b in place (x in b) for symmetric positive definite A (A is overwritten)."""
+def _cholesky_factor(A):
+    """Overwrite the lower triangle of the symmetric positive definite A with its Cholesky factor L (A = L L^T)."""
     n = A.shape[0]
     for j in range(n):
         s = A[j, j]
@@ -313,12 +294,28 @@ def _cholesky_solve(A, b):
             for k in range(j):
                 s -= A[i, k] * A[j, k]
             A[i, j] = s / d
-    _cholesky_substitute(A, b)
+
+
+@numba.njit(cache=True, _nrt=False)
+def _solve_mass(F, bset, cset, Lb, Minv_c, x, qdd, add):
+    """q'' = M^-1 F by blocks (``add``: q'' += M^-1 F): the battery block by its Cholesky factor ``Lb``
+    (:func:`_cholesky_factor`), the constant cable block by its inverse ``Minv_c``; ``x`` (nb,) is scratch."""
+    for i in range(bset.shape[0]):
+        x[i] = F[bset[i]]
+    _cholesky_substitute(Lb, x)
+    for i in range(bset.shape[0]):
+        qdd[bset[i]] = qdd[bset[i]] + x[i] if add else x[i]
+    nc = cset.shape[0]
+    for i in range(nc):
+        s = 0.0
+        for j in range(nc):
+            s += Minv_c[i, j] * F[cset[j]]
+        qdd[cset[i]] = qdd[cset[i]] + s if add else s
 
 
 @numba.njit(cache=True, _nrt=False)
 def _cholesky_substitute(L, b):
-    """Solve L L^T x = b in place (x in b), L the lower triangle that :func:`_cholesky_solve` leaves."""
+    """Solve L L^T x = b in place (x in b), L the lower triangle that :func:`_cholesky_factor` leaves."""
     n = L.shape[0]
     for i in range(n):
         s = b[i]

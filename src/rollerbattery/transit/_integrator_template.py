@@ -26,8 +26,8 @@ those of :mod:`rollerbattery.model.contracts`):
 * unilateral contact (``data.unilateral``, ``etd4`` only): the contact state ``work.lifted`` is set from
   the sign of the contact forces g_i = F_i,static - s K e_i at ``t_start``; a step whose end has a
   contact force of the other sign (at its end, or by the dense output at a quarter, half or three quarters of
-  it or at an output sample inside it, confirmed by the step to there) is shortened by false position (Illinois) on its step size until it
-  ends just past the first switch, |g_i| <= 1e-10 max F_static, and that contact switches there (the
+  it or at an output sample inside it, confirmed by the step to there) is shortened by false position
+  (Illinois) on its step size until it ends just past the first switch, |g_i| <= 1e-10 max F_static, and that contact switches there (the
   event: ``work.ev_t``, ``work.ev_r``, ``work.ev_n``); the remainder is re-evaluated after it, as after a
   breakpoint.
   On failure the outputs past ``t_reached`` are NaN.
@@ -689,7 +689,8 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
             if h != h_phi:
                 _phi_tables(lam, h, ph, ph2)
                 h_phi = h
-            # the stages of _step, written out: the call with this many arrays cost about 6 % of a transit (measured)
+            # the stages of _step, written out: calling _step here cost 6 % of a transit, and still 3.5-5 % with the
+            # kernels compiled without reference counting (measured, same bits)
             _grip_taylor(t - tq1, hc, hk)
             _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2)
             _half_step(z, Fh2, ph2, Nu, h, za)
