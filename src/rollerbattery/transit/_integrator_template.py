@@ -54,7 +54,8 @@ def _initial_samples(y, t_start, t_out, y_out):
     """Fill the samples at or before ``t_start`` with the initial state; the index of the next one."""
     j = 0
     while j < t_out.shape[0] and t_out[j] <= t_start:
-        y_out[j, :] = y
+        for i in range(y.shape[0]):  # element loops: numba's slice assignment compiles its broadcasting messages
+            y_out[j, i] = y[i]
         j += 1
     return j
 
@@ -100,7 +101,8 @@ def _shrink(err):
 def _nan_tail(y_out, j_out):
     """Mark the samples the integration did not reach."""
     for j in range(j_out, y_out.shape[0]):
-        y_out[j, :] = np.nan
+        for i in range(y_out.shape[1]):
+            y_out[j, i] = np.nan
 
 
 @numba.njit(cache=True)
@@ -112,11 +114,13 @@ def sample_points(t_out, y_out, a_out, data, n_points, pts_out):
     hs = np.empty((3, N_ROLLERS))
     us = np.empty((3, data.A_idx.shape[0]))
     for j in range(t_out.shape[0]):
-        if not (y_out[j, 0] == y_out[j, 0]):
-            pts_out[j] = np.nan
-            continue
-        transit_points_into(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data, hs, us)
-        pts_out[j] = buf
+        ok = y_out[j, 0] == y_out[j, 0]
+        if ok:
+            transit_points_into(t_out[j], y_out[j, :n], y_out[j, n:], a_out[j], buf, data, hs, us)
+        for i in range(n_points):
+            for c in range(3):
+                for d in range(2):
+                    pts_out[j, i, c, d] = buf[i, c, d] if ok else np.nan
 
 
 @numba.njit(cache=True)
@@ -125,7 +129,8 @@ def sample_accelerations(t_out, y_out, seg_out, data, work, qdd_out):
     n = y_out.shape[1] // 2
     for j in range(t_out.shape[0]):
         if not (y_out[j, 0] == y_out[j, 0]):
-            qdd_out[j, :] = np.nan
+            for i in range(qdd_out.shape[1]):
+                qdd_out[j, i] = np.nan
             continue
         transit_accel(t_out[j], seg_out[j], y_out[j, :n], y_out[j, n:], qdd_out[j], data, work)
 
