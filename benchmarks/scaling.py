@@ -4,7 +4,8 @@ Usage: python benchmarks/scaling.py [--json]
 ``benchmarks/run.py`` registers :func:`run` as ``scaling``. For each shipped battery
 (``examples/batteries/four_rollers_2_stages.toml``, ``paper_8_rollers.toml``, ``sixteen_rollers_4_stages.toml``):
 
-* ``compile_<n>r_s``: a fresh process with an empty cache: the symbolic derivation of that tree, code
+* ``compile_<n>r_s``: a fresh process with an empty cache: the symbolic derivation of that tree (also for the
+  paper's 8 rollers, whose derivation the package ships: ``compile_s`` of the ``transit`` benchmark), code
   generation, numba compilation of the element functions, kernels and integrator, and one transit;
 * ``transit_<n>r_ms``: one warm uncontrolled transit at v_T = 0.025 through the batch member kernel (as
   ``transit_ms`` of the ``transit`` benchmark), median of 7 in one process;
@@ -33,6 +34,9 @@ BATTERIES = {4: "four_rollers_2_stages.toml", 8: "paper_8_rollers.toml", 16: "si
 COLD = """
 import sys, time
 t0 = time.perf_counter()
+from pathlib import Path
+import rollerbattery.model.derive as derive
+derive.SHIPPED_DIR = Path(sys.argv[2])  # empty: every row derives its tree, the paper's as the others
 from rollerbattery.battery import load_tree
 from rollerbattery.parameters import Parameters
 from rollerbattery.transit.simulate import simulate_transit
@@ -45,7 +49,7 @@ print(time.perf_counter() - t0)
 def _cold(path: Path) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, ROLLERBATTERY_CACHE=tmp, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"))
-        out = subprocess.run([sys.executable, "-c", COLD, str(path)], env=env, capture_output=True, text=True,
+        out = subprocess.run([sys.executable, "-c", COLD, str(path), os.path.join(tmp, "no-shipped")], env=env, capture_output=True, text=True,
                              check=True)
     return float(out.stdout.strip().splitlines()[-1])
 

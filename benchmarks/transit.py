@@ -3,8 +3,10 @@
 Usage: python benchmarks/transit.py [--skip-baseline]
 ``benchmarks/run.py`` registers :func:`run` as ``transit``. Figures:
 
-* ``compile_s``: a fresh process with an empty cache: code generation (sympy), numba compilation
-  of the element functions, kernels and integrator, and one transit; ``warm_start_s``: a fresh
+* ``compile_s``: a fresh process with an empty cache, the paper's battery: the package ships its generated
+  module (docs/model.md, "Where the mechanics live"), so this is numba's compilation of the element
+  functions, kernels and integrator, and one transit (the symbolic derivation a battery of another topology
+  adds: ``compile_8r_s`` of the ``scaling`` benchmark); ``warm_start_s``: a fresh
   process with the cache filled (what every later command pays); ``cache_mb``: the cache's size.
 * ``transit_ms``: one warm uncontrolled transit at v_T = 0.025 on one core, the batch member kernel
   (integration, 20 samples per unit time, accelerations of the 15 points, Gamma, Mean/Max);

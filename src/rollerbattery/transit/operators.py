@@ -11,6 +11,8 @@ whole population of absorber designs.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,6 +160,38 @@ def _diagonalize(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, flo
     return lam_s, Vs, Ws, cond
 
 
+def _element_operator(task: tuple[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One operator of :func:`element_operators` from its linearization J (n, 2n) on cable element e.
+
+    Returns (lam, V, W, J, cond) as :func:`_diagonalize`, J the (possibly regularized) linearization.
+    """
+    e, J = task
+    n = J.shape[0]
+    m = 2 * n
+    if not np.isfinite(J).all():
+        raise OperatorError(f"cable element {e}: the linearization at rest is not finite")
+    A = np.zeros((m, m))
+    A[:n, n:] = np.eye(n)
+    A[n:] = J
+    lam_s, Vs, Ws, cond = _diagonalize(A)
+    J0 = J
+    for s in _REGULARIZATION:
+        if cond <= COND_MAX:
+            break
+        J = J0.copy()
+        J[:, n:] *= 1.0 + s * np.linspace(1.0, 2.0, n)  # unequal factors also split equal DOF groups
+        A[n:] = J
+        lam_s, Vs, Ws, cond = _diagonalize(A)
+    if not cond <= COND_MAX:
+        raise OperatorError(f"cable element {e}: the eigenvectors of the linearization at rest are too "
+                            f"ill-conditioned (condition number {cond:.3g} > {COND_MAX:g}: nearly equal "
+                            f"eigenvalues, or DOFs of very different scales)")
+    if np.any(lam_s == 0):  # the integrator divides by every eigenvalue
+        raise OperatorError(f"cable element {e}: the linearization at rest has a zero eigenvalue "
+                            f"(a mode without stiffness in floating point)")
+    return lam_s, Vs, Ws, J, cond
+
+
 def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> ModalOperators:
     """Linearize the transit equations at rest on every cable element and diagonalize.
 
@@ -208,34 +242,23 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     if subdivisions < 1:
         raise ValueError(f"subdivisions = {subdivisions}: must be >= 1")
     items = [(e, nt[e] + (j + 0.5) * (nt[e + 1] - nt[e]) / subdivisions) for e in range(ne) for j in range(subdivisions)]
-    for e, t in items:
+    jacobians = []
+    for e, t in items:  # the compiled kernel shares ``work``: one at a time
         J = np.zeros((n, m))
         try:
             kernels.transit_jacobian(t, e, eps, equations.data, work, J)
         except ZeroDivisionError:  # e.g. a mass matrix singular in floating point
             raise OperatorError(f"cable element {e}: the model cannot be evaluated at rest "
                                 f"(division by zero)") from None
-        if not np.isfinite(J).all():
-            raise OperatorError(f"cable element {e}: the linearization at rest is not finite")
-        A = np.zeros((m, m))
-        A[:n, n:] = np.eye(n)
-        A[n:] = J
-        lam_s, Vs, Ws, cond = _diagonalize(A)
-        J0 = J
-        for s in _REGULARIZATION:
-            if cond <= COND_MAX:
-                break
-            J = J0.copy()
-            J[:, n:] *= 1.0 + s * np.linspace(1.0, 2.0, n)  # unequal factors also split equal DOF groups
-            A[n:] = J
-            lam_s, Vs, Ws, cond = _diagonalize(A)
-        if not cond <= COND_MAX:
-            raise OperatorError(f"cable element {e}: the eigenvectors of the linearization at rest are too "
-                                f"ill-conditioned (condition number {cond:.3g} > {COND_MAX:g}: nearly equal "
-                                f"eigenvalues, or DOFs of very different scales)")
-        if np.any(lam_s == 0):  # the integrator divides by every eigenvalue
-            raise OperatorError(f"cable element {e}: the linearization at rest has a zero eigenvalue "
-                                f"(a mode without stiffness in floating point)")
+        jacobians.append(J)
+    tasks = [(e, J) for (e, _), J in zip(items, jacobians)]
+    threads = min(len(tasks), os.cpu_count() or 1)
+    if threads > 1:  # LAPACK releases the GIL: the decompositions run side by side, each exactly as alone
+        with ThreadPoolExecutor(threads) as pool:
+            done = list(pool.map(_element_operator, tasks))
+    else:
+        done = [_element_operator(task) for task in tasks]
+    for lam_s, Vs, Ws, J, cond in done:
         npair = int(np.count_nonzero(lam_s.imag > 0))
         lams.append(lam_s)
         Vrs.append(np.ascontiguousarray(Vs.real.T))
