@@ -50,3 +50,14 @@ def test_linear_design_benchmark_figures():
 def test_list_command():
     p = subprocess.run([sys.executable, str(BENCH / "run.py"), "--list"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "linear_design" in p.stdout.split()
+
+
+def test_dense_output_benchmark_integrates_the_same_at_every_sample_rate():
+    """The premise of benchmarks/dense_output.py: the samples never change the steps, so the rows differ by the
+    samples' cost only."""
+    run = load_runner()
+    out = run.load("dense_output")(repeats=1)
+    nfev = {out[f"dense_output_nfev_{k}"] for k in ("20", "10", "1", "0p2")}
+    assert len(nfev) == 1
+    assert out["dense_output_samples_20"] > out["dense_output_samples_0p2"] > 0
+    assert out["dense_output_ms_20"] > 0 and out["dense_output_per_sample_us"] == out["dense_output_per_sample_us"]
