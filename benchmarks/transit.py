@@ -3,7 +3,7 @@
 Usage: python benchmarks/transit.py [--skip-baseline]
 ``benchmarks/run.py`` registers :func:`run` as ``transit``. Figures:
 
-* ``compile_s``: a fresh process with an empty cache, the paper's battery: the package ships its generated
+* ``compile_s``: a fresh process with an empty cache, the paper's battery: the package ships the derivation of its generated
   module (docs/model.md, "Where the mechanics live"), so this is numba's compilation of the element
   functions, kernels and integrator, and one transit (the symbolic derivation a battery of another topology
   adds: ``compile_8r_s`` of the ``scaling`` benchmark); ``warm_start_s``: a fresh

@@ -1,4 +1,4 @@
-"""Write the generated model module the package ships for the paper's battery, and drop stale ones.
+"""Write the derived element functions the package ships for the paper's battery, and drop stale ones.
 
 The paper's battery is what most commands run; shipping its derivation saves the symbolic work (about
 10 s of sympy) on a fresh installation and makes its compiled kernels the same on every sympy version
@@ -16,7 +16,7 @@ from rollerbattery.model import derive
 
 def main() -> None:
     keep = derive.write_shipped()
-    for f in derive.SHIPPED_DIR.glob("rb_generated_*.py"):
+    for f in derive.SHIPPED_DIR.glob("rb_*.py"):
         if f != keep:
             f.unlink()
             print(f"removed stale {f.name}")

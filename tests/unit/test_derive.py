@@ -36,7 +36,7 @@ def test_printer_precedence(rng):
 
 def test_the_paper_battery_ships_the_derivation_of_the_current_model():
     path = derive.shipped_path()
-    stale = sorted(f.name for f in derive.SHIPPED_DIR.glob("rb_generated_*.py") if f != path)
+    stale = sorted(f.name for f in derive.SHIPPED_DIR.glob("rb_*.py") if f != path)
     assert path.is_file() and not stale, (
         f"the shipped module {path.name} is missing or {stale} are stale: run python scripts/ship_generated_model.py"
     )
@@ -55,7 +55,7 @@ def test_a_shipped_topology_loads_without_sympy(tmp_path, monkeypatch):
     try:
         mod = derive.generated()
         assert mod.__name__ == mod_name
-        assert Path(mod.__file__).read_text() == derive.shipped_path().read_text()
+        assert Path(mod.__file__).read_text() == derive.shipped_path().read_text() + derive._kernels_section()
         assert Path(importlib.util.cache_from_source(mod.__file__)).is_file()
         assert mod.N_ROLLERS == 8 and mod.BATTERY_ROLLERS == tuple(f"P{i}" for i in range(1, 9))
     finally:
@@ -75,4 +75,4 @@ def test_cached_module_matches_a_fresh_generation():
         pytest.skip(f"the shipped module was printed by sympy {shipped_with.group(1)}, this is {sp.__version__}")
     fresh = derive.generate_source()
     assert cached == fresh
-    assert derive.shipped_path().read_text() == fresh
+    assert derive.shipped_path().read_text() == derive.generate_elements()

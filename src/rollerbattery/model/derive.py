@@ -293,9 +293,10 @@ SHIPPED_DIR = Path(__file__).parent.parent / "data" / "generated"
 
 
 def shipped_path(tree=None) -> Path:
-    """Where the package ships the generated module of a battery's topology (it may not exist).
+    """Where the package ships the derived part of a topology's generated module (it may not exist).
 
-    The name is keyed by :func:`_model_hash` and :meth:`~rollerbattery.battery.BatteryTree.signature`, so
+    The file holds :func:`generate_elements`; the module is it with the transit kernels appended, as
+    :func:`generate_source`. The name is keyed by :func:`_model_hash` and :meth:`~rollerbattery.battery.BatteryTree.signature`, so
     a change of the model's definition never meets a stale shipped module; the sympy version is not part
     of the key: the shipped text is one derivation, the same on every installation.
 
@@ -306,7 +307,7 @@ def shipped_path(tree=None) -> Path:
     """
     tree = _default_tree() if tree is None else tree
     key = hashlib.sha256((_model_hash() + tree.signature()).encode()).hexdigest()[:16]
-    return SHIPPED_DIR / f"rb_generated_{key}.py"
+    return SHIPPED_DIR / f"rb_elements_{key}.py"
 
 
 def cache_dir() -> Path:
@@ -319,6 +320,19 @@ def cache_dir() -> Path:
 
 def generate_source(tree=None) -> str:
     """The full generated module (all elements) as Python source.
+
+    Parameters
+    ----------
+    tree : BatteryTree, optional
+        the battery (default: the paper's)
+    """
+    return generate_elements(tree) + _kernels_section()
+
+
+def generate_elements(tree=None) -> str:
+    """The derived part of the generated module: the element functions and the battery's names, as Python source.
+
+    :func:`generate_source` appends the transit kernels (``_kernels_template.py``, verbatim) to it.
 
     Parameters
     ----------
@@ -344,10 +358,11 @@ def generate_source(tree=None) -> str:
     parts.append(f"BATTERY_ANGLES = {tuple(f'theta_{b}' for b in tree.balancer_names)!r}")
     parts.append(f"BATTERY_KIND = {tree.kind!r}")
     parts.append(f"BATTERY_SIGN = {float(tree.sign)!r}")
-    parts.append("")
-    parts.append("# ---- transit kernels: rollerbattery/model/_kernels_template.py, verbatim ----")
-    parts.append(_kernels_template())
     return "\n".join(parts) + "\n"
+
+
+def _kernels_section() -> str:
+    return "\n# ---- transit kernels: rollerbattery/model/_kernels_template.py, verbatim ----\n" + _kernels_template() + "\n"
 
 
 def _default_tree():
@@ -419,7 +434,7 @@ def generated(tree=None) -> ModuleType:
         shipped = shipped_path(tree)
         if shipped.is_file():  # the package's own derivation of this topology: no sympy at run time
             name = hashlib.sha256(shipped.name.encode()).hexdigest()[:16]
-            source = shipped.read_text
+            source = lambda: shipped.read_text() + _kernels_section()  # noqa: E731
         else:
             name = hashlib.sha256((_source_hash() + key).encode()).hexdigest()[:16]
             source = lambda: generate_source(tree)  # noqa: E731
@@ -428,7 +443,7 @@ def generated(tree=None) -> ModuleType:
 
 
 def write_shipped(tree=None) -> Path:
-    """Derive a topology's module and write it where the package ships it (:func:`shipped_path`).
+    """Derive a topology's element functions and write them where the package ships them (:func:`shipped_path`).
 
     Parameters
     ----------
@@ -442,5 +457,5 @@ def write_shipped(tree=None) -> Path:
     """
     path = shipped_path(tree)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(generate_source(tree))
+    path.write_text(generate_elements(tree))
     return path
