@@ -37,6 +37,7 @@ BENCHMARKS: dict[str, str] = {
     "dense_output": "dense_output:run",  # the member kernel at 20, 10, 1, 0.2 samples per unit time
     "nonlinear_design": "nonlinear_design:run",  # 25 x 500 DE on the transit -> nonlinear_design_full_s, generation_s
     "accuracy": "accuracy:run",  # errors against a tight reference; solve_ivp baselines at matched accuracy
+    "diffrax": "diffrax_baseline:run",  # optional (jax, diffrax installed): baseline (c), jit and vmap
     "scaling": "scaling:run",  # cold compile and warm transit against the roller count (4, 8, 16)
     "hb": "hb:run",
     "dask_scaling": "dask_scaling:run",  # sweep and DE throughput: threads vs LocalCluster of 1 and 2 workers

@@ -49,7 +49,8 @@ print(time.perf_counter() - t0)
 def _cold(path: Path) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, ROLLERBATTERY_CACHE=tmp, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"))
-        out = subprocess.run([sys.executable, "-c", COLD, str(path), os.path.join(tmp, "no-shipped")], env=env, capture_output=True, text=True,
+        out = subprocess.run([sys.executable, "-c", COLD, str(path), os.path.join(tmp, "no-shipped")], env=env,
+                             capture_output=True, text=True,
                              check=True)
     return float(out.stdout.strip().splitlines()[-1])
 

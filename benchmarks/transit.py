@@ -3,8 +3,8 @@
 Usage: python benchmarks/transit.py [--skip-baseline]
 ``benchmarks/run.py`` registers :func:`run` as ``transit``. Figures:
 
-* ``compile_s``: a fresh process with an empty cache, the paper's battery: the package ships the derivation of its generated
-  module (docs/model.md, "Where the mechanics live"), so this is numba's compilation of the element
+* ``compile_s``: a fresh process with an empty cache, the paper's battery: the package ships the derivation of
+  its generated module (docs/model.md, "Where the mechanics live"), so this is numba's compilation of the element
   functions, kernels and integrator, and one transit (the symbolic derivation a battery of another topology
   adds: ``compile_8r_s`` of the ``scaling`` benchmark); ``warm_start_s``: a fresh
   process with the cache filled (what every later command pays); ``cache_mb``: the cache's size.

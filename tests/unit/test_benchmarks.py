@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
@@ -61,3 +63,33 @@ def test_dense_output_benchmark_integrates_the_same_at_every_sample_rate():
     assert len(nfev) == 1
     assert out["dense_output_samples_20"] > out["dense_output_samples_0p2"] > 0
     assert out["dense_output_ms_20"] > 0 and out["dense_output_per_sample_us"] == out["dense_output_per_sample_us"]
+
+
+def test_the_diffrax_baseline_integrates_our_model():
+    """Baseline (c) of benchmarks/diffrax_baseline.py: the JAX right-hand side, traced from the generated element
+    functions, is the compiled one (to rounding) at random states and times, uncontrolled and with absorbers."""
+    pytest.importorskip("diffrax")
+    jax = pytest.importorskip("jax")
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+    import numpy as np
+
+    sys.path.insert(0, str(BENCH))
+    try:
+        import diffrax_baseline
+    finally:
+        sys.path.remove(str(BENCH))
+    from rollerbattery.parameters import Parameters
+    from rollerbattery.transit.prepare import prepare
+
+    rng = np.random.default_rng(3)
+    for spec in ("none", "paper-nonlinear"):
+        eq = prepare(Parameters().with_absorbers(spec), 0.025).equations
+        g = jax.jit(diffrax_baseline.jax_rhs(eq))
+        gc = eq.rhs()
+        pb = jnp.asarray(eq.system.p_battery)
+        n = eq.system.n
+        for t in rng.uniform(0.0, eq.grip.duration, 8):
+            y = 1e-3 * rng.standard_normal(2 * n)
+            a, b = np.asarray(g(t, jnp.asarray(y), pb)), gc(t, y)
+            assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b)), (spec, t)
