@@ -296,9 +296,10 @@ def shipped_path(tree=None) -> Path:
     """Where the package ships the derived part of a topology's generated module (it may not exist).
 
     The file holds :func:`generate_elements`; the module is it with the transit kernels appended, as
-    :func:`generate_source`. The name is keyed by :func:`_model_hash` and :meth:`~rollerbattery.battery.BatteryTree.signature`, so
-    a change of the model's definition never meets a stale shipped module; the sympy version is not part
-    of the key: the shipped text is one derivation, the same on every installation.
+    :func:`generate_source`. The name is keyed by :func:`_model_hash` and
+    :meth:`~rollerbattery.battery.BatteryTree.signature`, so a change of the model's definition never meets a
+    stale shipped module; the sympy version is not part of the key: the shipped text is one derivation, the
+    same on every installation.
 
     Parameters
     ----------
@@ -362,7 +363,8 @@ def generate_elements(tree=None) -> str:
 
 
 def _kernels_section() -> str:
-    return "\n# ---- transit kernels: rollerbattery/model/_kernels_template.py, verbatim ----\n" + _kernels_template() + "\n"
+    marker = "# ---- transit kernels: rollerbattery/model/_kernels_template.py, verbatim ----"
+    return f"\n{marker}\n{_kernels_template()}\n"
 
 
 def _default_tree():

@@ -241,7 +241,8 @@ def element_operators(equations, subdivisions: int = 4, eps: float = 1e-7) -> Mo
     work = equations.work()
     if subdivisions < 1:
         raise ValueError(f"subdivisions = {subdivisions}: must be >= 1")
-    items = [(e, nt[e] + (j + 0.5) * (nt[e + 1] - nt[e]) / subdivisions) for e in range(ne) for j in range(subdivisions)]
+    items = [(e, nt[e] + (j + 0.5) * (nt[e + 1] - nt[e]) / subdivisions)
+             for e in range(ne) for j in range(subdivisions)]
     jacobians = []
     for e, t in items:  # the compiled kernel shares ``work``: one at a time
         J = np.zeros((n, m))
