@@ -1,5 +1,6 @@
 """benchmarks/run.py: registry, --only, --list and the JSON shape (with a tiny registered benchmark)."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -65,31 +66,41 @@ def test_dense_output_benchmark_integrates_the_same_at_every_sample_rate():
     assert out["dense_output_ms_20"] > 0 and out["dense_output_per_sample_us"] == out["dense_output_per_sample_us"]
 
 
+DIFFRAX_CHECK = """
+import sys
+import jax
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import diffrax_baseline
+from rollerbattery.parameters import Parameters
+from rollerbattery.transit.prepare import prepare
+rng = np.random.default_rng(3)
+for spec in ("none", "paper-nonlinear"):
+    eq = prepare(Parameters().with_absorbers(spec), 0.025).equations
+    g = jax.jit(diffrax_baseline.jax_rhs(eq))
+    gc = eq.rhs()
+    pb = jnp.asarray(eq.system.p_battery)
+    worst = 0.0
+    for t in rng.uniform(0.0, eq.grip.duration, 8):
+        y = 1e-3 * rng.standard_normal(2 * eq.system.n)
+        a, b = np.asarray(g(t, jnp.asarray(y), pb)), gc(t, y)
+        worst = max(worst, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
+    print(spec, worst)
+"""
+
+
 def test_the_diffrax_baseline_integrates_our_model():
     """Baseline (c) of benchmarks/diffrax_baseline.py: the JAX right-hand side, traced from the generated element
-    functions, is the compiled one (to rounding) at random states and times, uncontrolled and with absorbers."""
-    pytest.importorskip("diffrax")
-    jax = pytest.importorskip("jax")
-    jax.config.update("jax_enable_x64", True)
-    import jax.numpy as jnp
-    import numpy as np
+    functions, is the compiled one (to rounding) at random states and times, uncontrolled and with absorbers.
 
-    sys.path.insert(0, str(BENCH))
-    try:
-        import diffrax_baseline
-    finally:
-        sys.path.remove(str(BENCH))
-    from rollerbattery.parameters import Parameters
-    from rollerbattery.transit.prepare import prepare
-
-    rng = np.random.default_rng(3)
-    for spec in ("none", "paper-nonlinear"):
-        eq = prepare(Parameters().with_absorbers(spec), 0.025).equations
-        g = jax.jit(diffrax_baseline.jax_rhs(eq))
-        gc = eq.rhs()
-        pb = jnp.asarray(eq.system.p_battery)
-        n = eq.system.n
-        for t in rng.uniform(0.0, eq.grip.duration, 8):
-            y = 1e-3 * rng.standard_normal(2 * n)
-            a, b = np.asarray(g(t, jnp.asarray(y), pb)), gc(t, y)
-            assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b)), (spec, t)
+    Runs where jax and diffrax are installed (``pip install -e ".[bench]"``), in a subprocess: a process that has
+    loaded JAX must not fork, and other tests fork worker pools."""
+    if importlib.util.find_spec("jax") is None or importlib.util.find_spec("diffrax") is None:
+        pytest.skip("jax and diffrax are not installed (optional: pip install -e '.[bench]')")
+    p = subprocess.run([sys.executable, "-c", DIFFRAX_CHECK, str(BENCH)], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    worst = {line.split()[0]: float(line.split()[1]) for line in p.stdout.splitlines()}
+    assert set(worst) == {"none", "paper-nonlinear"}
+    assert all(w <= 1e-10 for w in worst.values()), worst
