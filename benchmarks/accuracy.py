@@ -144,9 +144,16 @@ def _baseline_error(eq, g, t_out, method, rtol, atol, ref) -> tuple[float, float
     return pe, ge, int(sol.nfev), True
 
 
-def matched_rtol(eq, g, t_out, method: str, target: float, ref: dict, lo: float = 1e-11, hi: float = 1e-2,
-                 iterations: int = 8) -> dict:
-    """Largest rtol (atol = 1e-3 rtol) whose peak error is at most ``target``, by bisection in log10 rtol.
+def matched_rtol(error_at, target: float, lo: float = 1e-11, hi: float = 1e-2, iterations: int = 8) -> dict:
+    """Largest rtol whose peak error is at most ``target``, by bisection in log10 rtol.
+
+    Parameters
+    ----------
+    error_at : callable
+        rtol -> (peak_err, gamma_err, nfev, ok) of a baseline solved at that rtol (and atol = 1e-3 rtol), e.g.
+        :func:`_baseline_error`.
+    target : float
+        The peak error to match (ours).
 
     Returns
     -------
@@ -160,7 +167,7 @@ def matched_rtol(eq, g, t_out, method: str, target: float, ref: dict, lo: float 
     for _ in range(iterations):
         m = 0.5 * (a + b)
         r = 10.0 ** m
-        pe, ge, nf, ok = _baseline_error(eq, g, t_out, method, r, 1e-3 * r, ref)
+        pe, ge, nf, ok = error_at(r)
         trials.append((r, pe))
         if ok and pe <= target:
             best = {"rtol": r, "peak_err": pe, "gamma_err": ge, "nfev": nf}
@@ -169,7 +176,7 @@ def matched_rtol(eq, g, t_out, method: str, target: float, ref: dict, lo: float 
             b = m
     if best is None:
         r = lo
-        pe, ge, nf, ok = _baseline_error(eq, g, t_out, method, r, 1e-3 * r, ref)
+        pe, ge, nf, ok = error_at(r)
         trials.append((r, pe))
         best = {"rtol": r, "peak_err": pe, "gamma_err": ge, "nfev": nf}
     best["trials"] = trials
@@ -235,7 +242,7 @@ def run(runs: int = 5, skip_numpy: bool = False) -> dict:
         pe, ge, nf, ok = _baseline_error(eq, g, t_out, method, 1e-3, 1e-6, ref)
         fig[f"{key}_peak_err"], fig[f"{key}_gamma_err"], fig[f"{key}_nfev"] = pe, ge, nf
         fig[f"{key}_success"] = ok
-        m = matched_rtol(eq, g, t_out, method, target, ref)
+        m = matched_rtol(lambda r: _baseline_error(eq, g, t_out, method, r, 1e-3 * r, ref), target)
         fig[f"{key}_matched_rtol"] = m["rtol"]
         fig[f"{key}_matched_peak_err"] = m["peak_err"]
         fig[f"{key}_matched_gamma_err"] = m["gamma_err"]

@@ -38,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import accuracy  # noqa: E402  (the reference, metrics and errors of the (a), (b) baselines)
+import accuracy  # noqa: E402  (the reference, metrics, errors and bisection of the (a), (b) baselines)
+import transit as transit_bench  # noqa: E402  (the designs of batch25_s)
 
 RATIO_DEFAULT_RTOL = 1e-3
 
@@ -151,6 +152,26 @@ def jax_rhs(eq):
     return g
 
 
+def rhs_rel_diff(eq, g=None, samples: int = 20, seed: int = 0) -> float:
+    """Largest difference of the JAX right-hand side ``g`` (default :func:`jax_rhs`) from the compiled one
+    (``TransitEquations.rhs``), relative to the compiled one's largest entry, at ``samples`` random times in the
+    window and states of size 1e-3 (x64 must be enabled)."""
+    import jax
+    import jax.numpy as jnp
+
+    gj = jax.jit(jax_rhs(eq) if g is None else g)
+    gc = eq.rhs()
+    pb = jnp.asarray(eq.system.p_battery)
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(samples):
+        t = rng.uniform(0.0, eq.grip.duration)
+        y = 1e-3 * rng.standard_normal(2 * eq.system.n)
+        a, b = np.asarray(gj(t, jnp.asarray(y), pb)), gc(t, y)
+        worst = max(worst, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
+    return worst
+
+
 def _solver(g, t_out, n, max_steps=1_000_000):
     """jit-compiled solve(pb, rtol) -> (ys (n_samples, 2n), steps, result code), Tsit5 + PID over the window."""
     import diffrax
@@ -209,16 +230,7 @@ def run(runs: int = 5) -> dict:
     g = jax_rhs(eq)
     pb0 = jnp.asarray(eq.system.p_battery)
 
-    # the same model: the JAX right-hand side against the compiled one
-    gc = eq.rhs()
-    rng = np.random.default_rng(0)
-    gj = jax.jit(g)
-    worst = 0.0
-    for _ in range(20):
-        t = rng.uniform(0.0, float(t_out[-1]))
-        y = 1e-3 * rng.standard_normal(2 * n)
-        a, b = np.asarray(gj(t, jnp.asarray(y), pb0)), gc(t, y)
-        worst = max(worst, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
+    worst = rhs_rel_diff(eq, g)  # the same model
     fig["diffrax_rhs_max_rel_diff"] = worst
     if not worst < 1e-9:
         raise RuntimeError(f"the JAX right-hand side differs from the compiled one by {worst:.3g}")
@@ -229,15 +241,16 @@ def run(runs: int = 5) -> dict:
     fig["diffrax_compile_s"] = time.perf_counter() - t0
 
     def errors(rtol):
+        """(peak_err, gamma_err, steps, ok) at rtol, as ``accuracy._baseline_error``."""
         ys, steps, res = solve_np(pb0, rtol)
         if res != 0 or not np.isfinite(ys).all():
-            return math.inf, math.inf, steps, res
+            return math.inf, math.inf, steps, False
         mx, gamma = accuracy._metrics(eq, t_out, ys)
         pe, ge = accuracy._errors(mx, gamma, ref)
-        return pe, ge, steps, res
+        return pe, ge, steps, True
 
-    pe, ge, steps, res = errors(RATIO_DEFAULT_RTOL)
-    fig.update(diffrax_peak_err=pe, diffrax_gamma_err=ge, diffrax_steps=steps, diffrax_result=res)
+    pe, ge, steps, ok = errors(RATIO_DEFAULT_RTOL)
+    fig.update(diffrax_peak_err=pe, diffrax_gamma_err=ge, diffrax_steps=steps, diffrax_success=ok)
 
     # ours, as in benchmarks/accuracy.py: the batch member kernel on one thread
     bare = TransitBatch(p, accuracy.SPEED)
@@ -246,25 +259,11 @@ def run(runs: int = 5) -> dict:
     target = accuracy._errors(r.max[0], float(r.gamma[0]), ref)[0]
     fig["diffrax_ours_peak_err"] = target
 
-    # matched tolerance: the bisection of benchmarks/accuracy.py
-    trials, best = [], None
-    lo, hi = math.log10(1e-11), math.log10(1e-2)
-    for _ in range(8):
-        m = 0.5 * (lo + hi)
-        pe_, ge_, st_, res_ = errors(10.0 ** m)
-        trials.append((10.0 ** m, pe_))
-        if pe_ <= target:
-            best = (10.0 ** m, pe_, ge_, st_)
-            lo = m
-        else:
-            hi = m
-    fig["diffrax_bisection"] = trials
-    if best is None:
-        fig["diffrax_matched_rtol"] = None
-        return fig
-    rtol_m = best[0]
-    fig.update(diffrax_matched_rtol=rtol_m, diffrax_matched_peak_err=best[1], diffrax_matched_gamma_err=best[2],
-               diffrax_matched_steps=best[3])
+    m = accuracy.matched_rtol(errors, target)  # the bisection of the (b) baselines
+    rtol_m = m["rtol"]
+    fig.update(diffrax_matched_rtol=rtol_m, diffrax_matched_peak_err=m["peak_err"],
+               diffrax_matched_gamma_err=m["gamma_err"], diffrax_matched_steps=m["nfev"],
+               diffrax_bisection=[[float(r), float(e)] for r, e in m["trials"]])
 
     t_def, t_m, t_ours = [], [], []
     for _ in range(runs):  # interleaved
@@ -283,12 +282,8 @@ def run(runs: int = 5) -> dict:
     fig["speedup_vs_diffrax_matched"] = fig["diffrax_matched_ms"] / fig["diffrax_ours_transit_ms"]
 
     # the batch of 25 (Table 6 +/- 10 %), as benchmarks/transit.py's batch25_s
-    pn = p.with_absorbers("paper-nonlinear")
-    nl = TransitBatch(pn)
-    row = nl.design_row(pn.absorbers)
-    X = np.repeat(row[None], 25, axis=0) * (1 + 0.1 * np.random.default_rng(0).uniform(-1, 1, (25, row.size)))
-    X[:, 2::5] = np.clip(X[:, 2::5], -0.99, 0.99)
-    X[:, 3::5] = np.clip(X[:, 3::5], -0.99, 0.99)
+    nl = TransitBatch(p.with_absorbers("paper-nonlinear"))
+    X = transit_bench.table6_batch(nl)
     P, reasons = nl.parameter_vectors(X)
     fig["diffrax_batch25_invalid"] = sum(r_ is not None for r_ in reasons)
     eqn = nl.prep.equations

@@ -94,6 +94,18 @@ def numpy_rhs(equations):
     return g
 
 
+def table6_batch(batch, size: int = 25) -> np.ndarray:
+    """The designs of ``batch25_s``: the paper's Table 6 design (the absorbers of ``batch``) with every parameter
+    scaled by a factor uniform in [0.9, 1.1] (seed 0), the exponents xi_k, xi_d kept inside (-1, 1); shape
+    (size, n_parameters)."""
+    row = batch.design_row(batch.prep.system.params.absorbers)
+    rng = np.random.default_rng(0)
+    X = np.repeat(row[None], size, axis=0) * (1 + 0.1 * rng.uniform(-1, 1, (size, row.size)))
+    X[:, 2::5] = np.clip(X[:, 2::5], -0.99, 0.99)
+    X[:, 3::5] = np.clip(X[:, 3::5], -0.99, 0.99)
+    return X
+
+
 def run(skip_baseline: bool = False) -> dict:
     """Measure the figures listed in the module docstring.
 
@@ -146,13 +158,8 @@ def run(skip_baseline: bool = False) -> dict:
     fig["transit_result_ms"] = 1e3 * min(ts)
     fig["transit_steps"] = res.counts["n_accepted"]
 
-    pn = p.with_absorbers("paper-nonlinear")
-    nl = TransitBatch(pn)
-    row = nl.design_row(pn.absorbers)
-    rng = np.random.default_rng(0)
-    X = np.repeat(row[None], 25, axis=0) * (1 + 0.1 * rng.uniform(-1, 1, (25, row.size)))
-    X[:, 2::5] = np.clip(X[:, 2::5], -0.99, 0.99)
-    X[:, 3::5] = np.clip(X[:, 3::5], -0.99, 0.99)
+    nl = TransitBatch(p.with_absorbers("paper-nonlinear"))
+    X = table6_batch(nl)
     nl.evaluate(X[:2])
     ts = []
     for _ in range(3):

@@ -5,9 +5,10 @@ import pytest
 
 from conftest import ROOT
 from rollerbattery.battery import load_tree
+from rollerbattery.model.statics import roller_loads
 from rollerbattery.model.system import System
 from rollerbattery.parameters import Parameters
-from rollerbattery.transit.contact import contact_forces, contact_stretch, static_roller_loads
+from rollerbattery.transit.contact import contact_forces, contact_stretch
 from rollerbattery.transit.simulate import simulate_transit
 
 
@@ -38,7 +39,7 @@ def test_contact_spring_energy_is_half_k_e_squared(uncontrolled):
 def test_contact_forces_start_at_the_static_loads(uncontrolled):
     """At rest (t = 0) every contact force is the static load; the paper's symmetric tree loads its rollers equally."""
     p, r = uncontrolled
-    F0 = static_roller_loads(p)
+    F0 = roller_loads(p)
     np.testing.assert_allclose(r.contact_force[0], F0, rtol=1e-12)
     # the transit's forces (sheave positions from its sampled point kinematics) are those of the element's
     # battery_points evaluated here

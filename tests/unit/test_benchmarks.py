@@ -70,24 +70,13 @@ DIFFRAX_CHECK = """
 import sys
 import jax
 jax.config.update("jax_enable_x64", True)
-import jax.numpy as jnp
-import numpy as np
 sys.path.insert(0, sys.argv[1])
 import diffrax_baseline
 from rollerbattery.parameters import Parameters
 from rollerbattery.transit.prepare import prepare
-rng = np.random.default_rng(3)
 for spec in ("none", "paper-nonlinear"):
     eq = prepare(Parameters().with_absorbers(spec), 0.025).equations
-    g = jax.jit(diffrax_baseline.jax_rhs(eq))
-    gc = eq.rhs()
-    pb = jnp.asarray(eq.system.p_battery)
-    worst = 0.0
-    for t in rng.uniform(0.0, eq.grip.duration, 8):
-        y = 1e-3 * rng.standard_normal(2 * eq.system.n)
-        a, b = np.asarray(g(t, jnp.asarray(y), pb)), gc(t, y)
-        worst = max(worst, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
-    print(spec, worst)
+    print(spec, diffrax_baseline.rhs_rel_diff(eq, samples=8, seed=3))
 """
 
 

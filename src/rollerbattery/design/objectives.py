@@ -246,7 +246,6 @@ def absorber_masses(params: Parameters, absorbers: Sequence[str], masses=None) -
                      else TABLE2_MASSES[a] for a in absorbers])
 
 
-
 def _spring_and_damper(f, zeta, masses) -> tuple[np.ndarray, np.ndarray]:
     """Spring k = (2 pi f)^2 m and damper d = 4 pi zeta f m of absorbers of mass m tuned to (f, zeta).
 
@@ -264,6 +263,7 @@ def _spring_and_damper(f, zeta, masses) -> tuple[np.ndarray, np.ndarray]:
     """
     f = np.asarray(f, dtype=float)
     return (2 * np.pi * f) ** 2 * masses, 4 * np.pi * np.asarray(zeta, dtype=float) * f * masses
+
 
 class LinearAbsorberProblem:
     """Objective of the paper's linear absorber design stage as a fast function of the tuning.

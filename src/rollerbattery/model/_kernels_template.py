@@ -18,7 +18,7 @@ import numpy as np
 
 from rollerbattery.model.contracts import MAX_CONTACT_EVENTS, TransitWork
 from rollerbattery.model.grip import separation
-from rollerbattery.model.system import gather
+from rollerbattery.model.system import gather, gather_into
 
 _K = BATTERY_PARAMS.index("K")  # the contact stiffness in the battery's parameter vector
 
@@ -226,19 +226,9 @@ def transit_points_into(t, q, qd, qdd, out, data, hs, us):
     (p_battery, A_idx, A_coef, A_cnt, p_vehicle, node_x, node_dof, i_u, i_w, speed, grip_coefficients, arrival,
      K_ptr, K_idx, K_val, D, bset, cset, g2b, Minv_c, Mlin_bb, bl_loc, bl_idx, bl_coef, bl_cnt, Mlin_cc) = data[:26]
     separation(t, grip_coefficients, arrival, hs[0], hs[1], hs[2])
-    for k in range(A_idx.shape[0]):
-        s = 0.0
-        sd = 0.0
-        sdd = 0.0
-        for m in range(A_cnt[k]):
-            c = A_coef[k, m]
-            j = A_idx[k, m]
-            s += c * q[j]
-            sd += c * qd[j]
-            sdd += c * qdd[j]
-        us[0, k] = s
-        us[1, k] = sd
-        us[2, k] = sdd
+    gather_into(A_idx, A_coef, A_cnt, q, us[0])
+    gather_into(A_idx, A_coef, A_cnt, qd, us[1])
+    gather_into(A_idx, A_coef, A_cnt, qdd, us[2])
     battery_points(us[0], us[1], hs[0], hs[1], hs[2], p_battery, us[2], out)
 
 

@@ -412,12 +412,18 @@ def gather(idx, coef, cnt, q):
     ndarray, shape (rows,)
     """
     u = np.zeros(idx.shape[0])
+    gather_into(idx, coef, cnt, q, u)
+    return u
+
+
+@numba.njit(cache=True, _nrt=False)  # no allocation: callable from the kernels compiled without reference counting
+def gather_into(idx, coef, cnt, q, out):
+    """:func:`gather` into ``out`` (rows,)."""
     for k in range(idx.shape[0]):
         s = 0.0
         for m in range(cnt[k]):
             s += coef[k, m] * q[idx[k, m]]
-        u[k] = s
-    return u
+        out[k] = s
 
 
 def _make_kernels(battery_eval, n_rollers):

@@ -27,9 +27,9 @@ those of :mod:`rollerbattery.model.contracts`):
   the sign of the contact forces g_i = F_i,static - s K e_i at ``t_start``; a step whose end has a
   contact force of the other sign (at its end, or by the dense output at a quarter, half or three quarters of
   it or at an output sample inside it, confirmed by the step to there) is shortened by false position
-  (Illinois) on its step size until it ends just past the first switch, |g_i| <= 1e-10 max F_static, and that contact switches there (the
-  event: ``work.ev_t``, ``work.ev_r``, ``work.ev_n``); the remainder is re-evaluated after it, as after a
-  breakpoint.
+  (Illinois) on its step size until it ends just past the first switch, |g_i| <= 1e-10 max F_static, and
+  that contact switches there (the event: ``work.ev_t``, ``work.ev_r``, ``work.ev_n``); the remainder is
+  re-evaluated after it, as after a breakpoint.
   On failure the outputs past ``t_reached`` are NaN.
 """
 # ruff: noqa: F821  (transit_accel and N_ROLLERS are imported from the generated model module above)

@@ -112,13 +112,13 @@ def contact_data(system, point_names) -> ContactData:
     point_names : sequence of str
         Names of the rows of ``transit_points`` (``BATTERY_POINTS``).
     """
-    from .contact import static_roller_loads
+    from ..model.statics import roller_loads
 
     tree = system.tree
     return ContactData(np.array([list(point_names).index(r) for r in system.rollers], dtype=np.int64),
                        np.array([system.index(f"X_{k + 1}") for k in system.roller_nodes], dtype=np.int64),
                        np.array([tree.nodes[r].y for r in system.rollers], dtype=float),
-                       static_roller_loads(system.params), float(tree.sign),
+                       roller_loads(system.params), float(tree.sign),
                        float(system.params.cable.contact_stiffness))
 
 

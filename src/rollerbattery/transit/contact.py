@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["static_roller_loads", "contact_stretch", "contact_forces", "ContactEvents"]
+__all__ = ["contact_stretch", "contact_forces", "ContactEvents"]
 
 
 @dataclass(frozen=True)
@@ -117,19 +117,6 @@ class ContactEvents:
         return rows
 
 
-def static_roller_loads(params) -> np.ndarray:
-    """Static load of every roller (nondimensional force), shape (n_rollers,), P1..Pn.
-
-    Parameters
-    ----------
-    params : Parameters
-        the rope tension ``cable.tension`` and the battery's ``deviation`` (``params.tree``)
-    """
-    from ..model.statics import roller_loads
-
-    return roller_loads(params)
-
-
 def contact_stretch(system, q: np.ndarray, h: np.ndarray, roller_e2: np.ndarray | None = None) -> np.ndarray:
     """Stretch e_i of the contact springs at the samples, shape (n_samples, n_rollers).
 
@@ -183,10 +170,14 @@ def contact_forces(system, q: np.ndarray, h: np.ndarray, static: np.ndarray | No
     h : ndarray, shape (n_samples, n_rollers)
         grip separations
     static : ndarray, shape (n_rollers,), optional
-        static roller loads (default :func:`static_roller_loads` of ``system.params``)
+        static roller loads (default :func:`rollerbattery.model.statics.roller_loads` of ``system.params``)
     roller_e2 : ndarray, shape (n_samples, n_rollers), optional
         e2 coordinates of the sheave centres (see :func:`contact_stretch`)
     """
-    F0 = static_roller_loads(system.params) if static is None else np.asarray(static, dtype=float)
+    if static is None:
+        from ..model.statics import roller_loads
+
+        static = roller_loads(system.params)
+    F0 = np.asarray(static, dtype=float)
     K = system.params.cable.contact_stiffness
     return F0[None, :] - system.tree.sign * K * contact_stretch(system, q, h, roller_e2)

@@ -215,9 +215,10 @@ class TransitResult:
             else np.zeros((len(t), 0))
         th, bb = _cabin_coordinates(eq, t, y[:, :n])
         h = eq.grip(t)[0]
-        from .contact import ContactEvents, contact_forces, static_roller_loads
+        from ..model.statics import roller_loads
+        from .contact import ContactEvents, contact_forces
 
-        F0 = eq.data.static_load if eq.unilateral else static_roller_loads(sysm.params)  # solved once per transit
+        F0 = eq.data.static_load if eq.unilateral else roller_loads(sysm.params)  # solved once per transit
         Fc = contact_forces(sysm, y[:, :n], h, F0, roller_e2=kin[:, :len(sysm.rollers), 0, 1])
         gap = None
         if eq.unilateral:  # an open contact carries no force; its bilateral force -K x the gap
