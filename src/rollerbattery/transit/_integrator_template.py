@@ -23,7 +23,7 @@ those of :mod:`rollerbattery.model.contracts`):
   :class:`rollerbattery.transit.status.TransitStatus`) 0 success, 1 too many steps, 2 step-size
   collapse (h < 1e-12 (1 + |t|)), 3 non-finite or diverged state (any |y_i| > ``control.ymax``),
   6 (``etd4``) more contact events than ``work.ev_t`` holds (a chattering unilateral contact);
-* unilateral contact (``data.unilateral``, ``etd4`` only): the contact state ``work.lifted`` is set from
+* unilateral contact (``data.unilateral``, ``etd4`` only, with ``events = work``): the contact state ``work.lifted`` is set from
   the sign of the contact forces g_i = F_i,static - s K e_i at ``t_start``; a step whose end has a
   contact force of the other sign (at its end, or by the dense output at a quarter, half or three quarters of
   it or at an output sample inside it, confirmed by the step to there) is shortened by false position
@@ -297,11 +297,30 @@ def _to_phys(z, VrT, ViT, wgt, y):
     p = VrT.shape[0]
     for i in range(m):
         y[i] = 0.0
-    for k in range(p):
+    # four modes per pass over y, each added in turn (the same sums, in the same order, as one mode per pass): y
+    # stays in registers for four modes instead of one
+    k = 0
+    while k + 4 <= p:
+        a0 = z[k].real * wgt[k]
+        b0 = z[k].imag * wgt[k]
+        a1 = z[k + 1].real * wgt[k + 1]
+        b1 = z[k + 1].imag * wgt[k + 1]
+        a2 = z[k + 2].real * wgt[k + 2]
+        b2 = z[k + 2].imag * wgt[k + 2]
+        a3 = z[k + 3].real * wgt[k + 3]
+        b3 = z[k + 3].imag * wgt[k + 3]
+        for i in range(m):
+            s = y[i] + (VrT[k, i] * a0 - ViT[k, i] * b0)
+            s = s + (VrT[k + 1, i] * a1 - ViT[k + 1, i] * b1)
+            s = s + (VrT[k + 2, i] * a2 - ViT[k + 2, i] * b2)
+            y[i] = s + (VrT[k + 3, i] * a3 - ViT[k + 3, i] * b3)
+        k += 4
+    while k < p:
         a = z[k].real * wgt[k]
         b = z[k].imag * wgt[k]
         for i in range(m):
             y[i] += VrT[k, i] * a - ViT[k, i] * b
+        k += 1
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
@@ -498,6 +517,37 @@ def _dense_state(tau, lam, ilam, z, bk, zs, VrT, ViT, wgt, yt):
     _to_phys(zs, VrT, ViT, wgt, yt)
 
 
+_INVINT = np.array([0.0] + [1.0 / j for j in range(1, 20)])
+_SERIES = 17
+"""Taylor coefficients of a slow mode's dense output (:func:`_slow_series`): with |lam h| < 0.5 the first omitted
+term is below 0.5^17 / 17! = 2e-20 of the mode's size. (15 would do, 2.3e-17, but the integrator then compiles
+to code whose steps differ in rounding from those of 17 -- not with numba's bounds checks on, so not through the
+samples --, and 17 keeps the integration of the earlier dense output bit for bit.)"""
+
+
+@numba.njit(cache=True, _nrt=False)
+def _slow_series(h, lam, z, bk, cs, slow):
+    """The dense output of the slow modes of one step as polynomials in tau: z_k(tau) = sum_j cs[k, j] tau^j.
+
+    Mode k is slow (``slow[k]``) when |lam_k h| < 0.5. Its interpolant (:func:`_dense_mode`) solves z' = lam_k z +
+    sum_j b_j s^(j-1) / (j-1)!, so its Taylor coefficients are c_0 = z_k and j c_j = lam_k c_(j-1) + b_j / (j-1)!
+    (b_j = 0 for j > 4); :data:`_SERIES` of them reach the rounding of z_k. The samples of the step then cost a
+    polynomial in the real tau instead of the phi functions' complex series at every sample.
+    """
+    for k in range(lam.shape[0]):
+        zh = lam[k] * h
+        slow[k] = zh.real * zh.real + zh.imag * zh.imag < 0.25
+        if slow[k]:
+            c = z[k]
+            cs[k, 0] = c
+            for j in range(1, _SERIES):
+                c = lam[k] * c
+                if j <= 4:
+                    c = c + bk[j - 1, k] * _INVFACT[j - 1]
+                c = c * _INVINT[j]
+                cs[k, j] = c
+
+
 @numba.njit(cache=True)
 def _contact_start(t, y, n, data, work, g):
     """Open the contacts whose force g_i is negative in the initial state, close the others; the switch function."""
@@ -509,68 +559,117 @@ def _contact_start(t, y, n, data, work, g):
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
-def _dense_accel(sig, ru, ra, rb, rc, J, Gh, y, hv, a):
-    """q'' = J y + G_h h + r at a sample, r the step's quadratic interpolant of the physical remainder."""
-    m = y.shape[0]
-    for i in range(a.shape[0]):
-        rm = 0.5 * (ra[i] + rb[i])
-        s_ = ru[i] + sig * (-3.0 * ru[i] + 4.0 * rm - rc[i]) + sig * sig * (2.0 * ru[i] - 4.0 * rm + 2.0 * rc[i])
-        for j in range(m):
-            s_ += J[i, j] * y[j]
-        for j in range(N_ROLLERS):
-            s_ += Gh[i, j] * hv[j]
-        a[i] = s_
+def _sample_state(zs, lam, VrT, ViT, wgt, y, a):
+    """q, q' (into ``y``) and J y (into ``a``) at a sample from its modal coordinates, in one pass over V's position rows.
+
+    A = [[0, I], J] makes each eigenvector's velocity rows lam_k times its position rows, so q = V_q z,
+    q' = V_q lam z and J y = (A y)_q' = V_q lam^2 z (conjugate pairs counted once with weight 2, as
+    :func:`_to_phys`); they equal the products with the stored rows to the eigenvectors' rounding.
+    """
+    n = a.shape[0]
+    for i in range(n):
+        y[i] = 0.0
+        y[n + i] = 0.0
+        a[i] = 0.0
+    p = lam.shape[0]
+    k = 0
+    while k < p:  # two modes per pass over the outputs (each added in turn, as one per pass)
+        z0 = zs[k] * wgt[k]
+        z1 = lam[k] * z0
+        z2 = lam[k] * z1
+        k2 = min(k + 1, p - 1)
+        w2 = wgt[k2] if k2 > k else 0.0
+        u0 = zs[k2] * w2
+        u1 = lam[k2] * u0
+        u2 = lam[k2] * u1
+        for i in range(n):
+            vr = VrT[k, i]
+            vi = ViT[k, i]
+            wr = VrT[k2, i]
+            wi = ViT[k2, i]
+            y[i] = (y[i] + (vr * z0.real - vi * z0.imag)) + (wr * u0.real - wi * u0.imag)
+            y[n + i] = (y[n + i] + (vr * z1.real - vi * z1.imag)) + (wr * u1.real - wi * u1.imag)
+            a[i] = (a[i] + (vr * z2.real - vi * z2.imag)) + (wr * u2.real - wi * u2.imag)
+        k += 2
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
-def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr, z, ck, Nu, Na, Nb,
-                  Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk):
+def _dense_accel(sig, ru, ra, rb, rc, Gh, hv, a):
+    """q'' = J y + G_h h + r at a sample (J y already in ``a``), r the step's quadratic interpolant of the
+    physical remainder."""
+    for i in range(a.shape[0]):
+        rm = 0.5 * (ra[i] + rb[i])
+        s_ = ru[i] + sig * (-3.0 * ru[i] + 4.0 * rm - rc[i]) + sig * sig * (2.0 * ru[i] - 4.0 * rm + 2.0 * rc[i])
+        for j in range(N_ROLLERS):
+            s_ += Gh[i, j] * hv[j]
+        a[i] += s_
+
+
+@numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
+def _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, Gh, gcoef, garr, z, ck, Nu, Na, Nb,
+                  Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk, cs, slow, spacing):
     """Write the samples t_out[j_out:] inside the accepted step [t, t + h]; returns the next sample index.
 
     The modal state at t + tau is the exact solution of z' = lam z + forcing + N(s), N the step's
     quadratic interpolant of the remainder through its stage values (t; t + h/2 as the mean of stages
-    a and b; t + h); exp(lam tau) is updated from one sample to the next by exp(lam d), recomputed when
-    the spacing d changes by more than the rounding of the sample times. The accelerations come from the
-    same interpolant (:func:`_dense_accel`).
+    a and b; t + h): for the slow modes (|lam h| < 0.5) its Taylor polynomial (:func:`_slow_series`), for the
+    others :func:`_dense_mode`, with exp(lam tau) updated from one sample to the next by exp(lam d). ``ed`` holds
+    exp(lam d) of the spacing ``spacing[0]`` (-1: none yet; the caller resets it with the operator), recomputed
+    when the spacing changes by more than the rounding of the sample times. The accelerations come from the
+    same interpolant (:func:`_sample_state`, :func:`_dense_accel`).
     ``hv1``, ``hv2``, ``hv3`` (8,) are scratch for the grip separations, ``bk`` (4, p) for
-    :func:`_dense_coefficients`.
+    :func:`_dense_coefficients`, ``cs`` (p, :data:`_SERIES`) and ``slow`` (p,) for :func:`_slow_series`.
     """
     n_out = t_out.shape[0]
     p = lam.shape[0]
-    tau_prev = -1.0
-    d_prev = -1.0
+    n = a_out.shape[1]
+    first = True
     if j_out < n_out and t_out[j_out] <= t + h:
         _dense_coefficients(h, ck, Nu, Na, Nb, Nc, bk)
+        _slow_series(h, lam, z, bk, cs, slow)
+    tau_prev = 0.0
     while j_out < n_out and t_out[j_out] <= t + h:
         tau = t_out[j_out] - t
-        if tau_prev < 0.0:
+        if first:
             for k in range(p):
-                es[k] = np.exp(lam[k] * tau)
+                if not slow[k]:
+                    es[k] = np.exp(lam[k] * tau)
         else:
             d = tau - tau_prev
             # a new exp(lam d) only when the spacing changes by more than the sample times' own rounding (a few
             # ulps of t: the linspace of the samples has spacings that differ in their last bits)
-            if abs(d - d_prev) > 1e-13 * (1.0 + abs(t_out[j_out])):
+            if abs(d - spacing[0]) > 1e-13 * (1.0 + abs(t_out[j_out])):
                 for k in range(p):
                     ed[k] = np.exp(lam[k] * d)
-                d_prev = d
+                spacing[0] = d
             for k in range(p):
-                es[k] = es[k] * ed[k]
+                if not slow[k]:
+                    es[k] = es[k] * ed[k]
+        first = False
         tau_prev = tau
         sig = tau / h
         for k in range(p):
-            zs[k] = _dense_mode(k, tau, lam[k], ilam[k], es[k], z, bk)
-        _to_phys(zs, VrT, ViT, wgt, yt)
-        for i in range(yt.shape[0]):
+            if slow[k]:
+                cr = cs[k, _SERIES - 1].real
+                ci = cs[k, _SERIES - 1].imag
+                for j in range(_SERIES - 2, -1, -1):  # real tau: two real products per term
+                    cr = cr * tau + cs[k, j].real
+                    ci = ci * tau + cs[k, j].imag
+                zs[k] = complex(cr, ci)
+            else:
+                zs[k] = _dense_mode(k, tau, lam[k], ilam[k], es[k], z, bk)
+        a = a_out[j_out]
+        _sample_state(zs, lam, VrT, ViT, wgt, yt, a)
+        for i in range(2 * n):
             y_out[j_out, i] = yt[i]
         separation(t_out[j_out], gcoef, garr, hv1, hv2, hv3)
-        _dense_accel(sig, ru, ra, rb, rc, J, Gh, yt, hv1, a_out[j_out])
+        _dense_accel(sig, ru, ra, rb, rc, Gh, hv1, a)
         j_out += 1
     return j_out
 
 
 @numba.njit(cache=True)
-def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work, ops):
+def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work, ops, events):
     """Exponential Runge-Kutta (Cox-Matthews ETDRK4) on y' = A_k y + N(t, y) (contract in the module docstring).
 
     A_k = V diag(lam) W is a fixed linear operator per interval (``intervals.opi[k]`` indexes the
@@ -586,10 +685,16 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
     (n_out, n), are J y + G_h h + r with r the same interpolant of the physical remainder (no
     extra evaluation).
 
+    ``events`` is None for a bilateral contact and ``work`` for a unilateral one (``data.unilateral``; its contact
+    state and events are kept there): numba compiles the event location only into the second, so a bilateral
+    transit does not pay its compilation.
+
     The arrays are read out of the named tuples once (per call, or per interval for the operator),
     not at every use: each read of a named tuple's field is a reference count taken and released,
     which numba cannot elide in a function of this size.
     """
+    if (events is not None) != data.unilateral:
+        raise ValueError("etd4: events must be the work of a unilateral contact and None for a bilateral one")
     m = y0.shape[0]
     n = m // 2
     rtol, atol, h_max, max_steps, ymax = control.rtol, control.atol, control.h_max, control.max_steps, control.ymax
@@ -636,20 +741,22 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
     ph2 = np.empty((5, p), dtype=np.complex128)  # phi_0..4(lam h / 2)
     ck = np.empty((4, p), dtype=np.complex128)
     bk = np.empty((4, p), dtype=np.complex128)  # the dense output's coefficients of a step
+    cs = np.empty((p, _SERIES), dtype=np.complex128)  # its slow modes' Taylor coefficients
+    slow = np.zeros(p, dtype=np.bool_)
+    spacing = np.full(1, -1.0)  # the sample spacing of exp(lam d) in ed
     hc = np.empty((4, N_ROLLERS))
     hk = np.empty((4, N_ROLLERS))
     hv1 = np.empty(N_ROLLERS)
     hv2 = np.empty(N_ROLLERS)
     hv3 = np.empty(N_ROLLERS)
     h_phi = -1.0
-    unilateral = data.unilateral
     lifted, ev_t, ev_r = work.lifted, work.ev_t, work.ev_r
     g_new = np.empty(N_ROLLERS)
     g_chk = np.empty(N_ROLLERS)
     y_chk = np.empty(m)
     phi_old = 0.0
     tol_g = 0.0
-    if unilateral:
+    if events is not None:
         phi_old = _contact_start(t_start, y, n, data, work, g_new)
         for i in range(N_ROLLERS):
             tol_g = max(tol_g, 1e-10 * abs(data.static_load[i]))
@@ -679,6 +786,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
         WhI = WhI_all[ko]
         tq1 = _grip_cubic(t_a, t_b, gcoef, garr, hc, hk)
         h_phi = -1.0
+        spacing[0] = -1.0  # ed belongs to the previous operator
         _to_modal(Wr, Wi, y, z)
         _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu)
         nfev += 1
@@ -721,7 +829,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                 nrej += 1
                 continue
             h_ctrl = h  # the step the controller chose: an event that shortens this one does not shrink the next
-            if err <= 1.0 and unilateral:
+            if events is not None and err <= 1.0:
                 contact_force(t + h, ynew[:n], data, work, g_new)
                 phi_new = _contact_switch(g_new, lifted)
                 # a switch inside the step (and possibly its return): look at the step's quarters and at every
@@ -794,8 +902,9 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                     h = hb_
                     err, finite = _error_norm(yt, y, ynew, rtol, atol, ymax)
             if err <= 1.0:
-                j_out = _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, J, Gh, gcoef, garr,
-                                      z, ck, Nu, Na, Nb, Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk)
+                j_out = _dense_output(t, h, j_out, t_out, y_out, a_out, lam, ilam, VrT, ViT, wgt, Gh, gcoef, garr,
+                                      z, ck, Nu, Na, Nb, Nc, ru, ra, rb, rc, es, ed, zs, yt, hv1, hv2, hv3, bk, cs,
+                                      slow, spacing)
                 fac = _grow(err, err_old)
                 err_old = max(err, 1e-4)
                 t = t + h
@@ -804,7 +913,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                 for k in range(p):
                     z[k] = z4[k]
                 nacc += 1
-                if unilateral:  # switch the contacts whose force changed sign at the step's end (the event)
+                if events is not None:  # switch the contacts whose force changed sign at the step's end (the event)
                     for i in range(N_ROLLERS):
                         v = -g_new[i] if lifted[i] > 0.0 else g_new[i]
                         if v < 0.0:
@@ -858,7 +967,8 @@ def sample_forces(y_out, data, out):
             u[k] = s
             ud[k] = sd
         battery_forces(u, ud, z, z, z, p_battery, buf)
-        out[j] = buf
+        for i in range(buf.shape[0]):  # an element loop: a row assignment compiles numba's broadcasting messages
+            out[j, i] = buf[i]
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
@@ -907,11 +1017,12 @@ def _member_metrics(t_out, y_out, a_out, data, idx15, gamma_mask, mean, mx, cont
 
 @numba.njit(cache=True, nogil=True)
 def etd4_member(pb, t_end, intervals, control, t_out, data, ops, n_points, idx15, gamma_mask, mean, mx, contact,
-                margin):
+                margin, events):
     """One member of a batch: the transit with battery parameters ``pb`` (``data`` with ``pb`` in
     place of its ``p_battery``) from rest, reduced to Gamma and Mean/Max(|a|) of the 15 points, and to the
     smallest contact margin min F_i / F_i,static of each roller (``contact``: a ``ContactData``; ``margin``
-    of shape (n_rollers,) is written, NaN after a failure).
+    of shape (n_rollers,) is written, NaN after a failure). ``events``: None for a bilateral contact, True for
+    a unilateral one (``data.unilateral``; see :func:`etd4`).
 
     Compiled without the GIL, so a thread pool runs members in parallel. Returns
     (gamma, status, nfev, t_reached); a failed member gets Gamma = NaN and its status.
@@ -923,7 +1034,10 @@ def etd4_member(pb, t_end, intervals, control, t_out, data, ops, n_points, idx15
     y_out = np.empty((t_out.shape[0], m))
     a_out = np.empty((t_out.shape[0], n))
     y0 = np.zeros(m)
-    st, t, nf, na, nr = etd4(y0, 0.0, t_end, intervals, control, t_out, y_out, a_out, di, work, ops)
+    if events is None:
+        st, t, nf, na, nr = etd4(y0, 0.0, t_end, intervals, control, t_out, y_out, a_out, di, work, ops, None)
+    else:
+        st, t, nf, na, nr = etd4(y0, 0.0, t_end, intervals, control, t_out, y_out, a_out, di, work, ops, work)
     if st == 0:
         npo = idx15.shape[0]
         g = _member_metrics(t_out, y_out, a_out, di, idx15, gamma_mask, mean, mx, contact, margin,

@@ -280,9 +280,11 @@ class TransitBatch:
             args = (prep.equations.grip.duration, prep.intervals, s.step_control(2 * prep.system.n), prep.t_out,
                     prep.equations.data, prep.arrays, self._npts, self._idx15, self._gmask)
 
+            events = True if prep.equations.unilateral else None  # None: the member compiled without events
+
             def one(i: int) -> None:
                 try:
-                    g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i], self._contact, mg[i])
+                    g[i], st[i], nf[i], tr[i] = fn(Pv[i], *args, mean[i], mx[i], self._contact, mg[i], events)
                 except ZeroDivisionError:  # the compiled model divided by zero: a diverged member
                     g[i], st[i], tr[i] = np.nan, TransitStatus.DIVERGED, np.nan
                     mean[i], mx[i], mg[i] = np.nan, np.nan, np.nan

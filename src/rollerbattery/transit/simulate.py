@@ -107,7 +107,7 @@ def run(prep: Prepared, p_battery: np.ndarray | None = None, y0: np.ndarray | No
     try:
         if s.method == "etd4":
             st, t, nfev, nacc, nrej = mod.etd4(y0, 0.0, T, prep.intervals, control, prep.t_out, y, a, data, work,
-                                                prep.arrays)
+                                                prep.arrays, work if eq.unilateral else None)
         else:
             st, t, nfev, nacc, nrej = mod.bs3(y0, 0.0, T, prep.intervals, control, prep.t_out, y, data, work)
             mod.sample_accelerations(prep.t_out, y, eq.segment(prep.t_out), data, work, a)
@@ -301,7 +301,8 @@ class FreeVibration:
             a_out = np.full((1, n), np.nan)
             try:
                 st, _, nf, na, _ = self.mod.etd4(y, t, end, iv, self.control, np.array([t_b]), y_out, a_out,
-                                                 self.data, self.work, self.arrays)
+                                                 self.data, self.work, self.arrays,
+                                                 self.work if self.data.unilateral else None)
             except ZeroDivisionError:
                 st = int(TransitStatus.DIVERGED)
             nacc += int(na) if st == 0 else 0
