@@ -14,9 +14,14 @@ from rollerbattery.model.grip import separation
 from rollerbattery.parameters import Parameters
 from rollerbattery.transit.integrator import compiled
 from rollerbattery.transit.prepare import prepare
+from rollerbattery.transit.simulate import simulate_transit
 
 
 def _step():
+    # a transit first: on an empty cache, numba compiles etd4 together with the dense output it calls (as every
+    # transit does); compiled alone first and cached, the dense output would be linked into a later compilation
+    # of etd4 from the cache, whose machine code, and so the last bits of its steps, can differ
+    simulate_transit(Parameters(), absorbers="none")
     prep = prepare(Parameters().with_absorbers("paper-nonlinear"), 0.025)
     ops = prep.arrays
     k = 5  # one of the operators
