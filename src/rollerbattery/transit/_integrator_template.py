@@ -23,13 +23,13 @@ those of :mod:`rollerbattery.model.contracts`):
   :class:`rollerbattery.transit.status.TransitStatus`) 0 success, 1 too many steps, 2 step-size
   collapse (h < 1e-12 (1 + |t|)), 3 non-finite or diverged state (any |y_i| > ``control.ymax``),
   6 (``etd4``) more contact events than ``work.ev_t`` holds (a chattering unilateral contact);
-* unilateral contact (``data.unilateral``, ``etd4`` only, with ``events = work``): the contact state ``work.lifted`` is set from
-  the sign of the contact forces g_i = F_i,static - s K e_i at ``t_start``; a step whose end has a
-  contact force of the other sign (at its end, or by the dense output at a quarter, half or three quarters of
-  it or at an output sample inside it, confirmed by the step to there) is shortened by false position
-  (Illinois) on its step size until it ends just past the first switch, |g_i| <= 1e-10 max F_static, and
-  that contact switches there (the event: ``work.ev_t``, ``work.ev_r``, ``work.ev_n``); the remainder is
-  re-evaluated after it, as after a breakpoint.
+* unilateral contact (``data.unilateral``, ``etd4`` only, with ``events = work``): the contact state
+  ``work.lifted`` is set from the sign of the contact forces g_i = F_i,static - s K e_i at ``t_start``; a
+  step whose end has a contact force of the other sign (at its end, or by the dense output at a quarter,
+  half or three quarters of it or at an output sample inside it, confirmed by the step to there) is
+  shortened by false position (Illinois) on its step size until it ends just past the first switch,
+  |g_i| <= 1e-10 max F_static, and that contact switches there (the event: ``work.ev_t``, ``work.ev_r``,
+  ``work.ev_n``); the remainder is re-evaluated after it, as after a breakpoint.
   On failure the outputs past ``t_reached`` are NaN.
 """
 # ruff: noqa: F821  (transit_accel and N_ROLLERS are imported from the generated model module above)
@@ -560,7 +560,8 @@ def _contact_start(t, y, n, data, work, g):
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
 def _sample_state(zs, lam, VrT, ViT, wgt, y, a):
-    """q, q' (into ``y``) and J y (into ``a``) at a sample from its modal coordinates, in one pass over V's position rows.
+    """q, q' (into ``y``) and J y (into ``a``) at a sample from its modal coordinates, in one pass over V's
+    position rows.
 
     A = [[0, I], J] makes each eigenvector's velocity rows lam_k times its position rows, so q = V_q z,
     q' = V_q lam z and J y = (A y)_q' = V_q lam^2 z (conjugate pairs counted once with weight 2, as
