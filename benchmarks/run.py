@@ -37,6 +37,7 @@ BENCHMARKS: dict[str, str] = {
     "dense_output": "dense_output:run",  # the member kernel at 20, 10, 1, 0.2 samples per unit time
     "nonlinear_design": "nonlinear_design:run",  # 25 x 500 DE on the transit -> nonlinear_design_full_s, generation_s
     "accuracy": "accuracy:run",  # errors against a tight reference; solve_ivp baselines at matched accuracy
+    "work_precision": "work_precision:run",  # ours at rtol 1e-3 .. 3.2e-2: errors against the reference, time
     "diffrax": "diffrax_baseline:run",  # optional (jax, diffrax installed): baseline (c), jit and vmap
     "scaling": "scaling:run",  # cold compile and warm transit against the roller count (4, 8, 16)
     "hb": "hb:run",

@@ -66,6 +66,19 @@ def test_dense_output_benchmark_integrates_the_same_at_every_sample_rate():
     assert out["dense_output_ms_20"] > 0 and out["dense_output_per_sample_us"] == out["dense_output_per_sample_us"]
 
 
+def test_work_precision_rows_follow_the_tolerance():
+    """benchmarks/work_precision.py integrates each row at its own tolerance: a 16 times tighter rtol gives peaks
+    and Gamma closer to the tight reference (measured: 38 and 97 times) for more evaluations (2.7 times)."""
+    run = load_runner()
+    out = run.load("work_precision")(runs=1, designs=("none",), rtols=(1e-3, 1.6e-2))
+    tight, loose = out["work_precision_rows"]
+    assert out["work_precision_failed"] == 0 and (tight["rtol"], loose["rtol"]) == (1e-3, 1.6e-2)
+    assert tight["peak_err"] < loose["peak_err"] / 4
+    assert tight["gamma_err"] < loose["gamma_err"] / 10
+    assert tight["nfev"] > 2 * loose["nfev"]
+    assert tight["ms"] > 0 and loose["ms"] > 0
+
+
 DIFFRAX_CHECK = """
 import sys
 import jax
