@@ -34,6 +34,7 @@ BENCHMARKS: dict[str, str] = {
     "linear_design": "linear_design:run",  # 25 x 350 DE design per load case -> linear_design_full_s
     "sweep": "sweep:run",  # 15 speeds x 4 designs -> sweep_s
     "transit": "transit:run",  # transit_ms, baseline_transit_ms, batch25_s, compile_s
+    "compile_profile": "compile_profile:run",  # numba's compile events of compile_s's cold transit, per function
     "dense_output": "dense_output:run",  # the member kernel at 20, 10, 1, 0.2 samples per unit time
     "nonlinear_design": "nonlinear_design:run",  # 25 x 500 DE on the transit -> nonlinear_design_full_s, generation_s
     "accuracy": "accuracy:run",  # errors against a tight reference; solve_ivp baselines at matched accuracy

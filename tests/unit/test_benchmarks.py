@@ -79,6 +79,26 @@ def test_work_precision_rows_follow_the_tolerance():
     assert tight["ms"] > 0 and loose["ms"] > 0
 
 
+def test_compile_profile_names_the_generated_modules_and_counts_outermost_compiles_once():
+    """benchmarks/compile_profile.py: a callee's compile is inside its caller's, so the total sums the outermost
+    events only; a function compiled twice (two signatures) adds up; the hashed module names become roles."""
+    run = load_runner()
+    run.load("compile_profile")  # imports the module
+    import compile_profile
+
+    events = [["rollerbattery_generated_94dda4", "battery_eval", False, 2.0],
+              ["rollerbattery_integrator_19ceb", "etd4", True, 5.0],
+              ["rollerbattery.model.grip", "separation", False, 0.25],
+              ["rollerbattery.model.grip", "separation", True, 0.5]]
+    out = compile_profile.aggregate(events)
+    assert out["compile_profile_total_s"] == 5.5
+    rows = {r["function"]: r for r in out["compile_profile_functions"]}
+    assert rows["elements:battery_eval"] == {"function": "elements:battery_eval", "inclusive_s": 2.0,
+                                             "outermost": False}
+    assert rows["integrator:etd4"]["outermost"] and rows["rollerbattery.model.grip:separation"]["inclusive_s"] == 0.75
+    assert [r["function"] for r in out["compile_profile_functions"]][0] == "integrator:etd4"
+
+
 DIFFRAX_CHECK = """
 import sys
 import jax
