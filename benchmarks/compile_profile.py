@@ -7,7 +7,7 @@ numba's ``numba:compile`` events (``numba.core.event``), which numba emits for e
 inside the compile of the function that calls it. Figures:
 
 * ``compile_profile_wall_s``: the first transit's wall time, imports excluded;
-* ``compile_profile_total_s``: the sum of the outermost compile events (what numba spent compiling);
+* ``compile_profile_compile_s``: the sum of the outermost compile events (what numba spent compiling);
 * ``compile_profile_functions``: per compiled function (``module:name``; the generated modules by their role,
   ``integrator`` and ``elements``), ``inclusive_s`` (its compile event, the callees it compiled included) and
   ``outermost`` (whether it was compiled from Python, not as a callee), the largest first.
@@ -70,7 +70,7 @@ def run() -> dict:
 
 
 def aggregate(events: list) -> dict:
-    """``compile_profile_total_s`` and ``compile_profile_functions`` of compile events.
+    """``compile_profile_compile_s`` and ``compile_profile_functions`` of compile events.
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ def aggregate(events: list) -> dict:
         row["inclusive_s"] += dt
         row["outermost"] = row["outermost"] or outermost
     rows = sorted(agg.values(), key=lambda r: -r["inclusive_s"])
-    return {"compile_profile_total_s": sum(dt for _, _, outer, dt in events if outer),
+    return {"compile_profile_compile_s": sum(dt for _, _, outer, dt in events if outer),
             "compile_profile_functions": rows}
 
 

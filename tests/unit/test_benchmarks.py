@@ -91,7 +91,7 @@ def test_compile_profile_names_the_generated_modules_and_counts_outermost_compil
               ["rollerbattery.model.grip", "separation", False, 0.25],
               ["rollerbattery.model.grip", "separation", True, 0.5]]
     out = compile_profile.aggregate(events)
-    assert out["compile_profile_total_s"] == 5.5
+    assert out["compile_profile_compile_s"] == 5.5
     rows = {r["function"]: r for r in out["compile_profile_functions"]}
     assert rows["elements:battery_eval"] == {"function": "elements:battery_eval", "inclusive_s": 2.0,
                                              "outermost": False}
