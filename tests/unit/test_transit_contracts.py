@@ -104,8 +104,8 @@ def test_kernels_unpack_the_contracts_in_field_order():
     assert unpacked.count("data") >= 2 and unpacked.count("work") >= 1  # accel_given_h, transit_points
 
 
-HOT_KERNELS = ("accel_given_h", "transit_accel", "transit_points_into", "battery_eval", "vehicle_eval",
-               "battery_points", "_cholesky_factor", "_cholesky_substitute", "_solve_mass")
+HOT_KERNELS = ("accel_given_h", "transit_accel", "transit_accel_closed", "transit_points_into", "battery_eval",
+               "vehicle_eval", "battery_points", "_cholesky_factor", "_cholesky_substitute", "_solve_mass")
 HOT_STEPS = ("_remainder", "_to_phys", "_phi_tables", "_grip_forcing", "_dense_output", "_dense_accel",
              "_member_metrics", "_step", "_dense_state", "_sample_state", "_slow_series")
 

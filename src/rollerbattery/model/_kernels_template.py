@@ -139,10 +139,18 @@ def contact_energy(t, q, lifted, data, work, out):
 @numba.njit(cache=True, _nrt=False)
 def transit_accel(t, seg, q, qd, qdd, data, work):
     """q'' at time t on cable element seg (grip separations from Eqs. 1-2; open contacts of a unilateral one)."""
-    separation(t, data.grip_coefficients, data.arrival, work.h, work.hd, work.hdd)
-    accel_given_h(t, seg, q, qd, qdd, data, work)
+    transit_accel_closed(t, seg, q, qd, qdd, data, work)
     if data.unilateral:
         _open_contacts(qdd, data, work)
+
+
+@numba.njit(cache=True, _nrt=False)
+def transit_accel_closed(t, seg, q, qd, qdd, data, work):
+    """q'' of :func:`transit_accel` with every roller on the rope: a bilateral contact's, and a unilateral one's
+    while no roller is off (then :func:`_open_contacts` adds nothing). Compiled without the open contacts' code,
+    which a bilateral transit never runs."""
+    separation(t, data.grip_coefficients, data.arrival, work.h, work.hd, work.hdd)
+    accel_given_h(t, seg, q, qd, qdd, data, work)
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -321,7 +329,11 @@ def _cholesky_substitute(L, b):
 
 @numba.njit(cache=True)
 def transit_jacobian(t, seg, eps, data, work, J):
-    """Central-difference Jacobian of q'' at rest: J (n, 2n) = [d q''/d q, d q''/d q']."""
+    """Central-difference Jacobian of q'' at rest: J (n, 2n) = [d q''/d q, d q''/d q'].
+
+    At rest every roller presses on the rope (positive static loads), so q'' is that of the closed contact
+    (:func:`transit_accel_closed`) for a unilateral contact too.
+    """
     n = J.shape[0]
     q = np.zeros(n)
     qd = np.zeros(n)
@@ -329,16 +341,16 @@ def transit_jacobian(t, seg, eps, data, work, J):
     am = np.empty(n)
     for j in range(n):
         q[j] = eps
-        transit_accel(t, seg, q, qd, ap, data, work)
+        transit_accel_closed(t, seg, q, qd, ap, data, work)
         q[j] = -eps
-        transit_accel(t, seg, q, qd, am, data, work)
+        transit_accel_closed(t, seg, q, qd, am, data, work)
         q[j] = 0.0
         for i in range(n):
             J[i, j] = (ap[i] - am[i]) / (2.0 * eps)
         qd[j] = eps
-        transit_accel(t, seg, q, qd, ap, data, work)
+        transit_accel_closed(t, seg, q, qd, ap, data, work)
         qd[j] = -eps
-        transit_accel(t, seg, q, qd, am, data, work)
+        transit_accel_closed(t, seg, q, qd, am, data, work)
         qd[j] = 0.0
         for i in range(n):
             J[i, n + j] = (ap[i] - am[i]) / (2.0 * eps)

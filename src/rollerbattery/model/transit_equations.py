@@ -235,8 +235,12 @@ class TransitEquations:
         return out
 
     def work(self) -> TransitWork:
-        """Fresh scratch arrays for the compiled kernels (:class:`~rollerbattery.model.contracts.TransitWork`)."""
-        return self.kernels.make_work(*self.work_shape)
+        """Fresh scratch arrays for the compiled kernels (:class:`~rollerbattery.model.contracts.TransitWork`).
+
+        The compiled allocator run as Python (``py_func``: the same arrays), so a process that only calls the kernels
+        from Python does not compile it; the batch member kernel, which allocates its own, does.
+        """
+        return self.kernels.make_work.py_func(*self.work_shape)
 
     @property
     def weight_on_cable(self) -> bool:

@@ -324,7 +324,7 @@ def _to_phys(z, VrT, ViT, wgt, y):
 
 
 @numba.njit(cache=True, fastmath={"contract", "reassoc"}, _nrt=False)
-def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out):
+def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out, events):
     """Modal remainder N = W[:, n:] (q'' - J y - G_h h(t)) of the splitting y' = A y + G_h h + N.
 
     A = V diag(lam) W; J (n x 2n) holds its acceleration rows (its velocity rows are [0, I], so the
@@ -332,9 +332,13 @@ def _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, r, out):
     the caller and removed here. ``r`` receives the physical remainder, ``out`` the modal one; n is
     the number of DOFs (y = [q, q'], 2n), passed rather than taken from y: under reassociation the
     compiled summation order depends on what the compiler knows of the loop bounds, and this keeps
-    it (and the results, bit for bit) unchanged.
+    it (and the results, bit for bit) unchanged. ``events`` is that of :func:`etd4`: None (a bilateral contact)
+    compiles the closed contact's q'' only.
     """
-    transit_accel(t, sg, y[:n], y[n:], acc, data, work)
+    if events is None:
+        transit_accel_closed(t, sg, y[:n], y[n:], acc, data, work)
+    else:
+        transit_accel(t, sg, y[:n], y[n:], acc, data, work)
     hv = work.h
     m = y.shape[0]
     for i in range(n):
@@ -431,7 +435,7 @@ def _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz):
 
 @numba.njit(cache=True, _nrt=False)
 def _step(t, h, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, ViT, wgt, Wr, Wi, J, Gh, data, work,
-          acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew):
+          acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew, events):
     """One ETDRK4 step of size h from (t, z) with the remainder Nu at t (the phi tables of h in ph, ph2).
 
     Writes the stages, the 4th-order solution z4 (modal) and ynew (physical), and the error estimate's
@@ -441,13 +445,13 @@ def _step(t, h, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, 
     _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2)
     _half_step(z, Fh2, ph2, Nu, h, za)
     _to_phys(za, VrT, ViT, wgt, yt)
-    _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, ra, Na)
+    _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, ra, Na, events)
     _half_step(z, Fh2, ph2, Na, h, zb)
     _to_phys(zb, VrT, ViT, wgt, yt)
-    _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rb, Nb)
+    _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rb, Nb, events)
     _stage_c(za, Fh, Fh2, ph2, Nu, Nb, h, zc)
     _to_phys(zc, VrT, ViT, wgt, yt)
-    _remainder(t + h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rc, Nc)
+    _remainder(t + h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rc, Nc, events)
     _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz)
     _to_phys(z4, VrT, ViT, wgt, ynew)
     _to_phys(dz, VrT, ViT, wgt, yt)
@@ -762,7 +766,10 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
         for i in range(N_ROLLERS):
             tol_g = max(tol_g, 1e-10 * abs(data.static_load[i]))
     if n_out > 0 and j_out > 0:
-        transit_accel(t_start, seg[0], y[:n], y[n:], acc, data, work)
+        if events is None:
+            transit_accel_closed(t_start, seg[0], y[:n], y[n:], acc, data, work)
+        else:
+            transit_accel(t_start, seg[0], y[:n], y[n:], acc, data, work)
         for i in range(n):
             a_out[0, i] = acc[i]
     for kb in range(nb - 1):
@@ -789,7 +796,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
         h_phi = -1.0
         spacing[0] = -1.0  # ed belongs to the previous operator
         _to_modal(Wr, Wi, y, z)
-        _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu)
+        _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu, events)
         nfev += 1
         last = False
         while not last:
@@ -809,13 +816,13 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
             _grip_forcing(hk, WhR, WhI, h, ph, ph2, ck, Fh, Fh2)
             _half_step(z, Fh2, ph2, Nu, h, za)
             _to_phys(za, VrT, ViT, wgt, yt)
-            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, ra, Na)
+            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, ra, Na, events)
             _half_step(z, Fh2, ph2, Na, h, zb)
             _to_phys(zb, VrT, ViT, wgt, yt)
-            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rb, Nb)
+            _remainder(t + 0.5 * h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rb, Nb, events)
             _stage_c(za, Fh, Fh2, ph2, Nu, Nb, h, zc)
             _to_phys(zc, VrT, ViT, wgt, yt)
-            _remainder(t + h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rc, Nc)
+            _remainder(t + h, sg, yt, n, Wr, Wi, J, Gh, data, work, acc, rc, Nc, events)
             nfev += 3
             _combine(h, z, ph, Fh, Nu, Na, Nb, Nc, z4, dz)
             _to_phys(z4, VrT, ViT, wgt, ynew)
@@ -854,7 +861,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                     # dense output and the step disagree there and the shorter step is taken without a switch
                     _phi_tables(lam, tau_sw, ph, ph2)
                     _step(t, tau_sw, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, ViT, wgt,
-                          Wr, Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew)
+                          Wr, Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew, events)
                     nfev += 3
                     contact_force(t + tau_sw, ynew[:n], data, work, g_new)
                     phi_new = _contact_switch(g_new, lifted)
@@ -877,7 +884,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                             h_try = 0.5 * (ha + hb_)
                         _phi_tables(lam, h_try, ph, ph2)
                         _step(t, h_try, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, ViT, wgt, Wr,
-                              Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew)
+                              Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew, events)
                         nfev += 3
                         contact_force(t + h_try, ynew[:n], data, work, g_new)
                         f_try = _contact_switch(g_new, lifted)
@@ -894,7 +901,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                     if h_try != hb_:  # the stages of the step to hb_
                         _phi_tables(lam, hb_, ph, ph2)
                         _step(t, hb_, sg, n, z, Nu, tq1, hc, hk, WhR, WhI, ph, ph2, ck, Fh, Fh2, VrT, ViT, wgt, Wr,
-                              Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew)
+                              Wi, J, Gh, data, work, acc, za, zb, zc, z4, dz, ra, rb, rc, Na, Nb, Nc, yt, ynew, events)
                         nfev += 3
                         contact_force(t + hb_, ynew[:n], data, work, g_new)
                     h_phi = hb_
@@ -931,7 +938,7 @@ def etd4(y0, t_start, t_end, intervals, control, t_out, y_out, a_out, data, work
                     phi_old = _contact_switch(g_new, lifted)
                     h = max(h, h_ctrl)
                 if not last:
-                    _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu)
+                    _remainder(t, sg, y, n, Wr, Wi, J, Gh, data, work, acc, ru, Nu, events)
                     nfev += 1
                 h = h * fac
             else:
