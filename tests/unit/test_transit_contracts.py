@@ -126,3 +126,38 @@ def test_the_hot_path_is_compiled_without_reference_counting():
             assert getattr(mod, name).targetoptions.get("_nrt") is False, name
     assert separation.targetoptions.get("_nrt") is False
     assert gen.transit_points.targetoptions.get("_nrt", True) is not False  # allocates its scratch
+
+
+BILATERAL_COMPILE = """
+import numpy as np
+from rollerbattery.model.derive import generated
+from rollerbattery.parameters import Parameters
+from rollerbattery.transit.integrator import compiled
+from rollerbattery.transit.prepare import prepare
+
+gen = generated(None)
+prep = prepare(Parameters().with_absorbers("none"), 0.025)  # the operators: the Jacobian at rest
+eq, ops = prep.equations, prep.arrays
+n = prep.system.n
+y, acc, r = np.zeros(2 * n), np.empty(n), np.empty(n)
+out = np.empty(ops.lam.shape[1], dtype=np.complex128)
+compiled(None)._remainder(0.0, 0, y, n, ops.Wr[0], ops.Wi[0], ops.J[0], ops.Gh, eq.data, eq.work(), acc, r, out, None)
+print(len(gen._open_contacts.overloads))
+eq.kernels.transit_accel(0.0, 0, y[:n], y[n:], acc, eq.data, eq.work())  # the control: the full q'' compiles it
+print(len(gen._open_contacts.overloads))
+"""
+
+
+def test_a_bilateral_transit_does_not_compile_the_open_contacts(tmp_path):
+    """The Jacobian at rest and the bilateral remainder (events None) compile the closed contact's q'' only: in a
+    fresh cache, the open contacts' function has no compiled version after them, and has one once the full q''
+    (the unilateral one's) is compiled."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, ROLLERBATTERY_CACHE=str(tmp_path), NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    p = subprocess.run([sys.executable, "-c", BILATERAL_COMPILE], env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.split() == ["0", "1"]
