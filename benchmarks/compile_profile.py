@@ -64,7 +64,9 @@ def run() -> dict:
     """
     with tempfile.TemporaryDirectory(prefix="rb-compile-") as tmp:
         env = dict(os.environ, ROLLERBATTERY_CACHE=tmp, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"))
-        out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"compile_profile: the cold transit failed (exit {out.returncode}):\n{out.stderr[-2000:]}")
     doc = json.loads(out.stdout.strip().splitlines()[-1])
     return {"compile_profile_wall_s": doc["wall"], **aggregate(doc["events"])}
 
